@@ -1,0 +1,398 @@
+"""Read and validate a case file into an immutable :class:`Case`.
+
+A case file is TOML with the tables ``[hopper]``, ``[material]``,
+``[filling]``, ``[discharge]``, ``[model]`` and ``[solver]`` (SI units, angles
+in degrees, compression positive). Every later piece of the package takes a
+:class:`Case`, never raw TOML. Unknown tables or keys, wrong types and
+out-of-range values raise :class:`~fem_hopper.errors.CaseError` with a
+one-line message naming the file, the field, the value and the allowed range.
+
+Example
+-------
+>>> from fem_hopper.case import case_from_dict
+>>> case = case_from_dict({
+...     "hopper": {"theta_w": 15.0, "wall_friction": 30.0, "z1": 1.0, "z2": 15.0},
+...     "material": {"E": 1e7, "nu": 1 / 3, "phi": 30.0, "psi": 0.0, "c": 0.0,
+...                  "gamma": 1e4}})
+>>> round(case.alpha1, 6), case.N
+(3.732051, 15.0)
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .errors import CaseError
+
+REQUIRED = object()
+MODEL_KINDS = ("theory", "1d", "2d")
+
+
+def _num(v):
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _int(v):
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _open(lo, hi):
+    return (lambda v: lo < v < hi), f"outside ({lo:g}, {hi:g})"
+
+
+def _halfopen(lo, hi):
+    return (lambda v: lo <= v < hi), f"outside [{lo:g}, {hi:g})"
+
+
+def _positive():
+    return (lambda v: v > 0), "not > 0"
+
+
+def _nonneg():
+    return (lambda v: v >= 0), "not >= 0"
+
+
+def _at_least(n):
+    return (lambda v: v >= n), f"not >= {n}"
+
+
+# table -> key -> (type name, default, (predicate, message) or None, doc)
+SCHEMA = {
+    "hopper": {
+        "theta_w": ("number", REQUIRED, _open(0, 90),
+                    "wall inclination from the vertical axis [deg]"),
+        "wall_friction": ("number", REQUIRED, _halfopen(0, 90),
+                          "wall friction angle mu [deg]"),
+        "z1": ("number", REQUIRED, _positive(), "apex-to-outlet distance [m]"),
+        "z2": ("number", REQUIRED, _positive(), "apex-to-free-surface distance [m], > z1"),
+    },
+    "material": {
+        "E": ("number", REQUIRED, _positive(), "Young's modulus [Pa]"),
+        "nu": ("number", REQUIRED, _open(-1, 0.5), "Poisson's ratio [-]"),
+        "phi": ("number", REQUIRED, _open(0, 90), "internal friction angle [deg]"),
+        "psi": ("number", REQUIRED, _nonneg(), "dilatancy angle [deg], 0 <= psi <= phi"),
+        "c": ("number", REQUIRED, _nonneg(), "cohesion [Pa]"),
+        "gamma": ("number", REQUIRED, _positive(), "unit weight [N/m^3]"),
+    },
+    "filling": {
+        "steps": ("integer", 5, _at_least(1), "gravity ramp increments"),
+    },
+    "discharge": {
+        "u1_bar_max": ("number", None, _positive(),
+                       "final outlet displacement E*u1/(gamma*z1^2) [-]; default 300"),
+        "u1_max": ("number", None, _positive(),
+                   "final outlet displacement [m], instead of u1_bar_max"),
+        "steps": ("integer", 200, _at_least(1), "discharge increments"),
+        "record": ("list", [], None,
+                   "normalised outlet displacements written out, each in (0, u1_bar_max]"),
+    },
+    "model": {
+        "kind": ("string", "1d", None, "theory | 1d | 2d"),
+        "elements": ("integer", 400, _at_least(1), "1D: elements along z"),
+        "order": ("integer", 2, None, "1D: element order, 1 or 2"),
+        "intorder": ("integer", 0, _nonneg(),
+                     "1D: Gauss integration order; 0 picks the converged default"),
+        "grading": ("number", 0.0, (lambda v: 0 <= v < 1, "outside [0, 1)"),
+                    "1D: mesh refinement towards both ends, 0 = uniform"),
+        "plasticity": ("boolean", True, None, "false: linear elastic (yield disabled)"),
+        "mesh": ("string", "", None, "2D: path of a gmsh mesh, relative to the case file"),
+    },
+    "solver": {
+        "max_iterations": ("integer", 25, _at_least(1), "Newton iterations per increment"),
+        "tolerance": ("number", 1e-10, _open(0, 1),
+                      "relative residual and displacement-increment tolerance"),
+        "max_cutbacks": ("integer", 10, _nonneg(), "halvings of a failing increment"),
+        "apex_stiffness": ("number", 1e-6, _open(0, 1),
+                           "apex tangent as a fraction of the elastic one"),
+    },
+}
+TOP_LEVEL = {"title": ("string", "", None, "free text")}
+DEFAULT_U1_BAR_MAX = 300.0
+
+
+@dataclass(frozen=True)
+class Case:
+    """One hopper, one material, one loading programme (SI units, degrees).
+
+    Compression is positive throughout; ``w`` is the downward displacement.
+    Derived quantities follow ``SLICE_THEORY.md``.
+    """
+
+    title: str
+    theta_w: float
+    wall_friction: float
+    z1: float
+    z2: float
+    E: float
+    nu: float
+    phi: float
+    psi: float
+    c: float
+    gamma: float
+    filling_steps: int = 5
+    u1_bar_max: float = DEFAULT_U1_BAR_MAX
+    discharge_steps: int = 200
+    record: tuple = ()
+    kind: str = "1d"
+    elements: int = 400
+    order: int = 2
+    intorder: int = 0
+    grading: float = 0.0
+    plasticity: bool = True
+    mesh: str = ""
+    max_iterations: int = 25
+    tolerance: float = 1e-10
+    max_cutbacks: int = 10
+    apex_stiffness: float = 1e-6
+    source: str = field(default="<dict>", compare=False)
+    raw: dict = field(default_factory=dict, compare=False, repr=False)
+
+    # -- derived quantities -------------------------------------------------
+    @property
+    def N(self):
+        """Normalised height z2/z1."""
+        return self.z2 / self.z1
+
+    @property
+    def tan_mu(self):
+        return math.tan(math.radians(self.wall_friction))
+
+    @property
+    def tan_theta(self):
+        return math.tan(math.radians(self.theta_w))
+
+    @property
+    def alpha1(self):
+        """Wall factor of the slice equilibrium, tan(mu + theta_w)/tan(theta_w)."""
+        return (self.tan_mu + self.tan_theta) / ((1 - self.tan_mu * self.tan_theta)
+                                                 * self.tan_theta)
+
+    @property
+    def k(self):
+        """Passive coefficient (1 + sin phi)/(1 - sin phi)."""
+        s = math.sin(math.radians(self.phi))
+        return (1 + s) / (1 - s)
+
+    @property
+    def wall_factor(self):
+        """sigma_n / sigma_x = 1/(1 - tan mu tan theta_w)."""
+        return 1.0 / (1 - self.tan_mu * self.tan_theta)
+
+    @property
+    def stress_scale(self):
+        """gamma*z1 [Pa]: sigma_bar = sigma / stress_scale."""
+        return self.gamma * self.z1
+
+    @property
+    def length_scale(self):
+        return self.z1
+
+    @property
+    def displacement_scale(self):
+        """gamma*z1^2/E [m]: w_bar = w / displacement_scale."""
+        return self.gamma * self.z1 ** 2 / self.E
+
+    @property
+    def c_bar(self):
+        """Normalised cohesion c/(gamma z1)."""
+        return self.c / self.stress_scale
+
+    @property
+    def u1_max(self):
+        return self.u1_bar_max * self.displacement_scale
+
+    def discharge_schedule(self):
+        """Normalised outlet displacements u1_bar of the discharge increments.
+
+        ``discharge_steps`` equal increments up to ``u1_bar_max``; an increment
+        that straddles a ``record`` value is split there, so every record value is
+        hit exactly and none is skipped.
+        """
+        import numpy as np
+        u = np.linspace(0.0, self.u1_bar_max, self.discharge_steps + 1)[1:]
+        tol = 1e-12 * max(self.u1_bar_max, 1.0)
+        extra = []
+        for r in self.record:
+            i = int(np.argmin(np.abs(u - r)))
+            if abs(u[i] - r) <= tol:
+                u[i] = r  # land on the record value itself, not a rounding of it
+            else:
+                extra.append(r)
+        return np.unique(np.concatenate([u, extra]))
+
+    def is_recorded(self, u1_bar):
+        return any(abs(u1_bar - r) <= 1e-12 * max(self.u1_bar_max, 1.0) for r in self.record)
+
+    def theory_validity(self):
+        """Return ``(ok, reason)`` for the slice theory's assumptions."""
+        reasons = []
+        if not self.plasticity:
+            return True, ""  # the elastic closed form holds for any admissible case
+        if self.c != 0:
+            reasons.append(f"c = {self.c:g} Pa but the slice theory is cohesionless")
+        if self.nu * (1 + self.k) < 1:
+            reasons.append(
+                f"k = {self.k:.6g} < (1 - nu)/nu = {(1 - self.nu) / self.nu:.6g}: the outlet"
+                " is active after filling and sigma_y leaves the intermediate position")
+        return (not reasons), "; ".join(reasons)
+
+    def derived(self):
+        """Derived quantities as a plain dict (for ``check`` and ``summary.json``)."""
+        ok, reason = self.theory_validity()
+        return {
+            "alpha1": self.alpha1,
+            "k": self.k,
+            "wall_factor": self.wall_factor,
+            "N": self.N,
+            "stress_scale": self.stress_scale,
+            "displacement_scale": self.displacement_scale,
+            "u1_max": self.u1_max,
+            "u1_bar_max": self.u1_bar_max,
+            "theory_valid": ok,
+            "theory_invalid_reason": reason,
+        }
+
+
+def _fail(source, msg):
+    raise CaseError(f"{source}: {msg}")
+
+
+def _typed(source, where, value, tname):
+    ok = {"number": _num, "integer": _int, "string": lambda v: isinstance(v, str),
+          "boolean": lambda v: isinstance(v, bool),
+          "list": lambda v: isinstance(v, list)}[tname](value)
+    if not ok:
+        _fail(source, f"{where} = {value!r} is not a {tname}")
+
+
+def _read_table(source, data, name, schema):
+    table = data.get(name, {})
+    prefix = f"[{name}] " if name else ""
+    if not isinstance(table, dict):
+        _fail(source, f"[{name}] is not a table")
+    out = {}
+    for key in table:
+        if key not in schema:
+            allowed = ", ".join(schema)
+            _fail(source, f"{prefix}unknown key '{key}' (allowed: {allowed})")
+    for key, (tname, default, check, _doc) in schema.items():
+        where = f"{prefix}{key}"
+        if key not in table:
+            if default is REQUIRED:
+                _fail(source, f"{where} is required")
+            out[key] = default
+            continue
+        value = table[key]
+        _typed(source, where, value, tname)
+        if check is not None and not check[0](value):
+            _fail(source, f"{where} = {value!r} is {check[1]}")
+        out[key] = value
+    return out
+
+
+def case_from_dict(data, source="<dict>", base_dir=None):
+    """Validate a parsed case (a dict as from ``tomllib``) into a :class:`Case`.
+
+    Raises
+    ------
+    CaseError
+        On any unknown table or key, wrong type or out-of-range value.
+    """
+    tables = [t for t in SCHEMA]
+    for key, value in data.items():
+        if key in TOP_LEVEL:
+            continue
+        if key not in SCHEMA:
+            if isinstance(value, dict):
+                _fail(source, f"unknown table [{key}] (allowed: {', '.join(tables)})")
+            _fail(source, f"unknown key '{key}' (allowed at top level: title)")
+    top = _read_table(source, {"": {k: v for k, v in data.items() if k in TOP_LEVEL}},
+                      "", TOP_LEVEL)
+    t = {name: _read_table(source, data, name, schema) for name, schema in SCHEMA.items()}
+    h, m, d, mo = t["hopper"], t["material"], t["discharge"], t["model"]
+    _cross_checks(source, h, m, d, mo, base_dir)
+    if d["u1_max"] is not None:
+        u1_bar_max = d["u1_max"] / (m["gamma"] * h["z1"] ** 2 / m["E"])
+    else:
+        u1_bar_max = d["u1_bar_max"] if d["u1_bar_max"] is not None else DEFAULT_U1_BAR_MAX
+    _check_record(source, d["record"], u1_bar_max)
+    mesh = mo["mesh"]
+    if mesh and base_dir is not None and not Path(mesh).is_absolute():
+        mesh = str(Path(base_dir) / mesh)
+    s = t["solver"]
+    return Case(
+        title=top["title"], theta_w=float(h["theta_w"]),
+        wall_friction=float(h["wall_friction"]), z1=float(h["z1"]), z2=float(h["z2"]),
+        E=float(m["E"]), nu=float(m["nu"]), phi=float(m["phi"]), psi=float(m["psi"]),
+        c=float(m["c"]), gamma=float(m["gamma"]),
+        filling_steps=t["filling"]["steps"], u1_bar_max=float(u1_bar_max),
+        discharge_steps=d["steps"], record=tuple(sorted(float(r) for r in d["record"])),
+        kind=mo["kind"], elements=mo["elements"], order=mo["order"],
+        intorder=mo["intorder"], grading=float(mo["grading"]),
+        plasticity=mo["plasticity"], mesh=mesh,
+        max_iterations=s["max_iterations"], tolerance=float(s["tolerance"]),
+        max_cutbacks=s["max_cutbacks"], apex_stiffness=float(s["apex_stiffness"]),
+        source=source, raw=data)
+
+
+def _cross_checks(source, h, m, d, mo, base_dir):
+    if h["z2"] <= h["z1"]:
+        _fail(source, f"[hopper] z2 = {h['z2']!r} is not > z1 = {h['z1']!r}")
+    if m["psi"] > m["phi"]:
+        _fail(source, f"[material] psi = {m['psi']!r} is outside [0, phi = {m['phi']!r}]")
+    if h["theta_w"] + h["wall_friction"] >= 90:
+        _fail(source, f"[hopper] theta_w + wall_friction = "
+                      f"{h['theta_w'] + h['wall_friction']!r} is not < 90 (the wall element "
+                      "cannot be in equilibrium: 1 - tan(mu) tan(theta_w) <= 0)")
+    if d["u1_max"] is not None and d["u1_bar_max"] is not None:
+        _fail(source, "[discharge] u1_max and u1_bar_max are both given; give one")
+    if mo["kind"] not in MODEL_KINDS:
+        _fail(source, f"[model] kind = {mo['kind']!r} is not one of {', '.join(MODEL_KINDS)}")
+    if mo["order"] not in (1, 2):
+        _fail(source, f"[model] order = {mo['order']!r} is not one of 1, 2")
+    if mo["mesh"]:
+        path = Path(mo["mesh"])
+        if base_dir is not None and not path.is_absolute():
+            path = Path(base_dir) / path
+        if not path.is_file():
+            _fail(source, f"[model] mesh = {mo['mesh']!r} is not a readable file")
+
+
+def _check_record(source, record, u1_bar_max):
+    for r in record:
+        if not _num(r):
+            _fail(source, f"[discharge] record value {r!r} is not a number")
+        if not 0 < r <= u1_bar_max * (1 + 1e-12):
+            _fail(source, f"[discharge] record value {r!r} is outside (0, u1_bar_max = "
+                          f"{u1_bar_max:g}]")
+
+
+def load_case(path):
+    """Read and validate the TOML case file at ``path``.
+
+    Raises
+    ------
+    CaseError
+        Unreadable file, TOML syntax error (with its line) or invalid value.
+    """
+    path = Path(path)
+    source = path.name
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise CaseError(f"{path}: cannot read case file ({exc.__class__.__name__}: "
+                        f"{getattr(exc, 'strerror', None) or exc})") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise CaseError(f"{source}: TOML syntax error: {exc}") from None
+    return case_from_dict(data, source=source, base_dir=path.parent)
+
+
+def with_overrides(case, **changes):
+    """A copy of ``case`` with some fields replaced (validated fields only)."""
+    from dataclasses import replace
+    return replace(case, **changes)

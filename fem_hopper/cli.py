@@ -1,0 +1,157 @@
+"""Command line: ``fem-hopper check | run``.
+
+Bad input is one line on stderr, ``error: ...``, exit status 2, no traceback,
+and nothing already written is touched. A run that fails or is interrupted
+part way keeps every finished increment and says in ``summary.json`` where and
+why it stopped (exit 1, or 130 on Ctrl-C).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from .case import load_case, with_overrides
+from .errors import CaseError, SolverError, TheoryInvalidError
+
+
+def _err(msg, code=2):
+    print(f"error: {msg}", file=sys.stderr)
+    return code
+
+
+class Progress:
+    """Increment lines on stderr once a run has lasted a second (never with quiet)."""
+
+    def __init__(self, quiet, total):
+        self.quiet, self.total = quiet, total
+        self.t0 = self.last = time.perf_counter()
+
+    def __call__(self, state):
+        if self.quiet:
+            return
+        now = time.perf_counter()
+        if now - self.t0 < 1.0 or now - self.last < 0.2:
+            return
+        self.last = now
+        print(f"step {state.step:5d}/{self.total}  {state.stage:12s} u1_bar = "
+              f"{state.u1_bar:11.5g}  load = {state.load_factor:.3g}  "
+              f"newton = {state.iterations}", file=sys.stderr)
+
+
+def cmd_check(args):
+    case = load_case(args.case)
+    d = case.derived()
+    print(f"case: {args.case}  ({case.title})")
+    rows = [("alpha1", d["alpha1"]), ("k = (1+sin phi)/(1-sin phi)", d["k"]),
+            ("wall factor 1/(1 - tan mu tan theta_w)", d["wall_factor"]), ("N = z2/z1", d["N"]),
+            ("stress scale gamma*z1 [Pa]", d["stress_scale"]),
+            ("displacement scale gamma*z1^2/E [m]", d["displacement_scale"]),
+            ("u1_max [m]", d["u1_max"]), ("u1_bar_max", d["u1_bar_max"])]
+    for name, value in rows:
+        print(f"  {name:40s} {value:.10g}")
+    if d["theory_valid"]:
+        print("  slice theory assumptions hold: yes")
+    else:
+        print(f"  slice theory assumptions hold: no ({d['theory_invalid_reason']})")
+    return 0
+
+
+def _states(case, model):
+    """(generator of (State, recorded, cutbacks), total increments, key results)."""
+    if model == "theory":
+        from .slice_theory import SliceTheory
+        from .theory_model import key_results, run_theory
+        ok, why = case.theory_validity()
+        if not ok:
+            raise TheoryInvalidError(f"{case.source}: slice theory invalid: {why}")
+        th = SliceTheory.from_case(case)
+        if case.plasticity:  # find every transition before anything is written
+            th.eta_filling, th.u1_fully_passive
+        recorded = {0} | {i + 1 for i, u in enumerate(case.discharge_schedule())
+                          if case.is_recorded(float(u))}
+        gen = ((s, s.step in recorded, 0) for s in run_theory(case))
+        return gen, len(case.discharge_schedule()), lambda: key_results(case)
+    if model == "1d":
+        from .increments import loading_programme, run_increments
+        from .model1d import SliceFE
+        targets = loading_programme(case)
+        gen = run_increments(SliceFE(case), targets, case.tolerance, case.max_iterations,
+                             case.max_cutbacks)
+        return gen, len(targets), lambda: {}
+    raise CaseError(f"{case.source}: [model] kind = '2d' is not implemented yet "
+                    "(allowed now: theory, 1d)")
+
+
+def cmd_run(args):
+    from .output import RunWriter, prepare_out_dir
+    from .plots import write_plots
+    case = load_case(args.case)
+    model = args.model or case.kind
+    case = with_overrides(case, kind=model)
+    gen, total, key = _states(case, model)
+    problem = prepare_out_dir(args.out, args.force)
+    if problem:
+        return _err(problem)
+    out = Path(args.out)
+    writer = RunWriter(out, case, model)
+    progress = Progress(args.quiet, total)
+    status, reason, where, code = "completed", "", "", 0
+    try:
+        for state, recorded, cuts in gen:
+            writer.add(state, recorded, cuts)
+            progress(state)
+    except SolverError as exc:
+        status, reason, where, code = "failed", str(exc), exc.where, 1
+    except KeyboardInterrupt:
+        status, reason, code = "interrupted", "interrupted by the user (Ctrl-C)", 130
+        where = f"after step {writer.last.step}" if writer.last else "before the first step"
+    results = key() if status == "completed" else {}
+    summary = writer.finish(status, reason, where, results)
+    reference = None
+    if model != "theory" and status == "completed" and case.theory_validity()[0]:
+        from .theory_model import state_of
+        from .slice_theory import SliceTheory
+        th = SliceTheory.from_case(case)
+        reference = [state_of(th, th.snapshot(s.u1_bar), s.step) for s in
+                     writer.recorded_states]
+    write_plots(out, case, writer, model, reference)
+    if status != "completed":
+        print(f"error: run {status} at {where}: {reason}; the {len(writer.rows)} finished "
+              f"increments are in {out}", file=sys.stderr)
+    elif not args.quiet:
+        print(f"{model}: {len(writer.rows)} increments in {summary['elapsed_seconds']:.2f} s, "
+              f"results in {out}", file=sys.stderr)
+    return code
+
+
+def build_parser():
+    p = argparse.ArgumentParser(prog="fem-hopper", description=(
+        "Wall pressure of a granular solid in a plane wedge hopper during filling and "
+        "discharge: slice theory and finite elements (compression positive)."))
+    sub = p.add_subparsers(dest="command", required=True)
+    c = sub.add_parser("check", help="validate a case file and print derived quantities")
+    c.add_argument("case")
+    c.set_defaults(func=cmd_check)
+    r = sub.add_parser("run", help="run a case and write the output contract")
+    r.add_argument("case")
+    r.add_argument("--out", required=True, help="output folder (refused if not empty)")
+    r.add_argument("--model", choices=("theory", "1d", "2d"), help="overrides [model] kind")
+    r.add_argument("--force", action="store_true", help="overwrite a non-empty --out")
+    r.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    r.set_defaults(func=cmd_run)
+    return p
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except (CaseError, TheoryInvalidError) as exc:
+        return _err(str(exc))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,27 @@
+"""Exceptions that the command line turns into one-line messages."""
+
+
+class CaseError(ValueError):
+    """A case file is unreadable or a value in it is out of range.
+
+    The message is the whole user-facing line after ``error: ``, for example
+    ``case.toml: [material] nu = 0.6 is outside (-1, 0.5)``.
+    """
+
+
+class TheoryInvalidError(ValueError):
+    """The slice theory's assumptions do not hold for this case."""
+
+
+class SolverError(RuntimeError):
+    """Newton failed after every allowed cut-back.
+
+    Attributes
+    ----------
+    where : str
+        The increment and load at which it stopped, for ``summary.json``.
+    """
+
+    def __init__(self, message, where=""):
+        super().__init__(message)
+        self.where = where

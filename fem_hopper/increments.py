@@ -1,0 +1,177 @@
+"""The Newton driver: increments, line search, cut-back, landing on recorded loads.
+
+A model answers ``evaluate(w, state, load) -> (R, K, trial_state)``,
+``initial_state()``, ``make_state(...)``, and has ``ndofs``, ``bottom`` (the
+prescribed outlet dofs) and ``free``. The driver walks a list of load targets
+(gravity factor, u1_bar), halving an increment that fails up to
+``max_cutbacks`` times and then continuing with the requested increments.
+
+Convergence of an iteration needs both
+
+* ||R_free|| <= tol * max(||load * weight||, ||R_bottom||) (residual relative to
+  the load and reaction scale), and
+* ||dw|| <= sqrt(tol) * max(||w||, tiny) (the last correction is negligible;
+  with quadratic convergence it is then ~tol as well).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse.linalg as spla
+
+from .errors import SolverError
+
+
+@dataclass(frozen=True)
+class Target:
+    load: float
+    u1: float
+    filling: bool
+    recorded: bool
+
+
+def loading_programme(case):
+    """Targets: gravity ramp, then the discharge schedule (u1_bar), recorded flags."""
+    steps = case.filling_steps
+    out = [Target((i + 1) / steps, 0.0, True, i + 1 == steps) for i in range(steps)]
+    out += [Target(1.0, float(u), False, case.is_recorded(float(u)))
+            for u in case.discharge_schedule()]
+    return out
+
+
+def _norm(x):
+    return float(np.linalg.norm(x))
+
+
+class Newton:
+    def __init__(self, model, tol, max_iterations):
+        self.model, self.tol, self.max_iterations = model, tol, max_iterations
+
+    def residual_scale(self, R, load):
+        m = self.model
+        return max(_norm(load * m.weight), _norm(R[m.bottom]), 1e-300)
+
+    def solve(self, w0, state0, load, u1, predictor=None):
+        """Newton from the converged (w0, state0) to (load, u1).
+
+        ``predictor`` is a first guess of w at the new load (it must carry the new
+        outlet value); without it the first correction carries the prescribed
+        outlet increment through the tangent. Returns w, trial, its, res, residuals.
+        """
+        m = self.model
+        free, bottom = m.free, m.bottom
+        w = w0.copy() if predictor is None else predictor.copy()
+        R, K, trial = m.evaluate(w, state0, load)
+        dwb = u1 - w[bottom]
+        residuals = []
+        for it in range(1, self.max_iterations + 1):
+            dw = np.zeros_like(w)
+            dw[bottom] = dwb
+            rhs = -R[free] - K[free][:, bottom] @ dwb
+            dw[free] = spla.spsolve(K[free][:, free].tocsc(), rhs)
+            dwb = 0.0 * dwb
+            if not np.all(np.isfinite(dw)):
+                raise _Diverged("non-finite correction")
+            w, R, K, trial = self._line_search(w, dw, R, state0, load,
+                                               first=it == 1 and predictor is None,
+                                               floor=self.tol * self.residual_scale(R, load))
+            res = _norm(R[free]) / self.residual_scale(R, load)
+            residuals.append(res)
+            if not math.isfinite(res):
+                raise _Diverged("non-finite residual")
+            if res <= self.tol and _norm(dw) <= math.sqrt(self.tol) * max(_norm(w), 1e-300):
+                return w, trial, it, res, residuals
+        raise _Diverged(f"no convergence in {self.max_iterations} iterations "
+                        f"(relative residual {residuals[-1]:.3g})")
+
+    def _line_search(self, w, dw, R, state0, load, first, floor):
+        """Backtracking on ||R_free||; the first (load-carrying) step is taken whole.
+
+        A step whose residual is already below the convergence floor is taken
+        whole too: below it the residual is round-off and cannot guide a search.
+        """
+        m = self.model
+        r0 = _norm(R[m.free])
+        alpha, best = 1.0, None
+        for _ in range(6):
+            wt = w + alpha * dw
+            Rt, Kt, trial = m.evaluate(wt, state0, load)
+            rt = _norm(Rt[m.free])
+            if best is None or rt < best[0]:
+                best = (rt, wt, Rt, Kt, trial)
+            if first or rt <= floor or rt <= (1 - 1e-4 * alpha) * r0:
+                break
+            alpha *= 0.5
+        _, wt, Rt, Kt, trial = best
+        return wt, Rt, Kt, trial
+
+
+class _Diverged(Exception):
+    pass
+
+
+def _secant(w, last, dload, du1):
+    """Extrapolate the last increment's displacement shape to the next one.
+
+    In discharge the field evolves smoothly with u1, so scaling the previous
+    increment to the new outlet increment lands close to the solution, where
+    the tangent predictor (the outlet jump pushed through a tangent with almost
+    no deviatoric stiffness in the passive zone) overshoots. Used only when the
+    last increment was of the same kind (both outlet-driven, or both gravity).
+    """
+    if last is None:
+        return None
+    dw, dl, du = last
+    if du != 0 and dload == 0 and dl == 0:
+        return w + dw * (du1 / du)
+    if dl != 0 and du1 == 0 and du == 0:
+        return w + dw * (dload / dl)
+    return None
+
+
+def run_increments(model, targets, tol=1e-10, max_iterations=25, max_cutbacks=10):
+    """Yield (State, recorded, cutbacks) for every converged increment.
+
+    Raises
+    ------
+    SolverError
+        When an increment still fails after ``max_cutbacks`` halvings; every
+        increment before it has already been yielded.
+    """
+    newton = Newton(model, tol, max_iterations)
+    w = np.zeros(model.ndofs)
+    state = model.initial_state()
+    load, u1 = 0.0, 0.0
+    step = 0
+    last = None  # (dw, dload, du1) of the last converged increment, for the predictor
+    for target in targets:
+        l0, u0 = load, u1
+        done, ds, cuts = 0.0, 1.0, 0
+        while done < 1.0:
+            frac = min(1.0, done + ds)
+            nl, nu = (target.load, target.u1) if frac == 1.0 else (
+                l0 + frac * (target.load - l0), u0 + frac * (target.u1 - u0))
+            try:
+                w_new, trial, its, res, seq = newton.solve(
+                    w, state, nl, nu, predictor=_secant(w, last, nl - load, nu - u1))
+            except _Diverged as exc:
+                cuts += 1
+                ds *= 0.5
+                if cuts > max_cutbacks:
+                    raise SolverError(
+                        f"increment to load {nl:.6g}, u1_bar {nu:.6g} failed after "
+                        f"{max_cutbacks} cut-backs: {exc}",
+                        where=f"step {step + 1}, from u1_bar {u1:.6g} (load {load:.6g}) "
+                              f"towards u1_bar {target.u1:.6g} (load {target.load:.6g})"
+                    ) from None
+                continue
+            last = (w_new - w, nl - load, nu - u1)
+            w, load, u1, done = w_new, nl, nu, frac
+            state = {"eps_p": trial["eps_p"], "region": trial["region"]}
+            step += 1
+            landed = frac == 1.0
+            yield (model.make_state(w, trial, step, target.filling, u1, load, its, res, seq),
+                   landed and target.recorded, cuts if landed else 0)

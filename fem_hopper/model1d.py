@@ -1,0 +1,162 @@
+"""1D finite-element slice model in z (scikit-fem), normalised units.
+
+Unknown: the downward displacement w(z_bar) on [1, N]. Strains, compression
+positive: eps_z = dw/dz, eps_x = w/z, eps_y = 0 (plane strain); sigma_x,
+sigma_y, sigma_z are principal. Slice equilibrium with the wall reaction folded
+into alpha1 gives the (non-symmetric) weak form
+
+    integral (sigma_z dv/dz + alpha1 sigma_x v/z) z dz = load * integral v z dz,
+
+with sigma_z(N) = 0 natural and w(1) = u1 essential (0 while filling).
+
+Example
+-------
+>>> from fem_hopper.case import case_from_dict
+>>> from fem_hopper.model1d import SliceFE
+>>> case = case_from_dict({
+...     "hopper": {"theta_w": 30.0, "wall_friction": 30.0, "z1": 1.0, "z2": 5.0},
+...     "material": {"E": 1.0, "nu": 1/3, "phi": 30.0, "psi": 0.0, "c": 0.0, "gamma": 1.0},
+...     "model": {"elements": 20}})
+>>> SliceFE(case).basis.N
+41
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from skfem import Basis, BilinearForm, ElementLineP1, ElementLineP2, LinearForm, MeshLine
+
+from .mohr_coulomb import (APEX, MohrCoulomb, elastic_update, equivalent_plastic_strain,
+                           initial_state, return_map, yield_function)
+from .state import State, interfaces, stage_of
+
+# Chosen by the integration-order study (verification/INTEGRATION.md): reduced
+# integration for both, one point for P1 and two for P2; full integration locks
+# the isochoric plastic flow (eps_x^p + eps_z^p = 0) in the passive zones.
+DEFAULT_INTORDER = {1: 1, 2: 3}
+ZONE_TOL = 1e-6
+
+
+def gauss_line(intorder):
+    """Gauss-Legendre rule on the reference line [0, 1], exact to degree intorder.
+
+    skfem's own line rules never go below two points; one-point (midpoint)
+    integration of P1 is what keeps the isochoric plastic flow from locking.
+    """
+    npts = intorder // 2 + 1
+    x, wts = np.polynomial.legendre.leggauss(npts)
+    return np.array([0.5 * (x + 1)]), 0.5 * wts
+
+
+def graded_nodes(N, elements, grading):
+    """Nodes on [1, N], refined towards both ends for grading in (0, 1)."""
+    s = np.linspace(0.0, 1.0, elements + 1)
+    t = (1 - grading) * s + grading * (s - np.sin(2 * np.pi * s) / (2 * np.pi))
+    return 1.0 + (N - 1.0) * t
+
+
+def slice_forms(alpha1):
+    """The residual and tangent forms of the slice equilibrium for one alpha1."""
+
+    @LinearForm
+    def internal_force(v, w):
+        return (w.sz * v.grad[0] + alpha1 * w.sx * v / w.x[0]) * w.x[0]
+
+    @LinearForm
+    def weight(v, w):
+        return v * w.x[0]
+
+    @BilinearForm
+    def tangent(du, v, w):
+        ez, ex = du.grad[0], du / w.x[0]
+        dsz = w.Dzz * ez + w.Dzx * ex
+        dsx = w.Dxz * ez + w.Dxx * ex
+        return (dsz * v.grad[0] + alpha1 * dsx * v / w.x[0]) * w.x[0]
+
+    return internal_force, weight, tangent
+
+
+class SliceFE:
+    """The 1D model: mesh, forms and material for one Case (normalised units)."""
+
+    X, Y, Z = 0, 1, 2  # principal components (x, y, z)
+
+    def __init__(self, case, alpha1=None):
+        self.case = case
+        self.N = case.N
+        self.alpha1 = case.alpha1 if alpha1 is None else alpha1
+        mesh = MeshLine(graded_nodes(self.N, case.elements, case.grading))
+        element = ElementLineP2() if case.order == 2 else ElementLineP1()
+        self.intorder = case.intorder or DEFAULT_INTORDER[case.order]
+        self.basis = Basis(mesh, element, quadrature=gauss_line(self.intorder))
+        self.zq = np.asarray(self.basis.global_coordinates())[0]       # (nel, nqp)
+        self.internal_force, weight, self.tangent_form = slice_forms(self.alpha1)
+        self.weight = weight.assemble(self.basis)
+        self.bottom = self.basis.get_dofs(lambda x: np.isclose(x[0], 1.0)).all()
+        self.free = np.setdiff1d(np.arange(self.basis.N), self.bottom)
+        self.material = MohrCoulomb(E=1.0, nu=case.nu, phi=case.phi, psi=case.psi,
+                                    c=case.c_bar, apex_stiffness=case.apex_stiffness)
+        self.update = return_map if case.plasticity else elastic_update
+        self._order = np.argsort(self.zq.ravel(), kind="stable")
+
+    @property
+    def ndofs(self):
+        return self.basis.N
+
+    def initial_state(self):
+        return initial_state(self.zq.size)
+
+    def strains(self, w):
+        wi = self.basis.interpolate(w)
+        eps = np.zeros(self.zq.shape + (3,))
+        eps[..., self.X] = np.asarray(wi) / self.zq
+        eps[..., self.Z] = wi.grad[0]
+        return eps.reshape(-1, 3), wi
+
+    def evaluate(self, w, state, load):
+        """Residual, tangent and trial material state at w (load: gravity factor)."""
+        eps, _ = self.strains(w)
+        sig, D, new = self.update(eps, state, self.material)
+        shape = self.zq.shape
+        X, Z = self.X, self.Z
+        R = self.internal_force.assemble(self.basis, sz=sig[:, Z].reshape(shape),
+                                         sx=sig[:, X].reshape(shape)) - load * self.weight
+        K = self.tangent_form.assemble(
+            self.basis, Dzz=D[:, Z, Z].reshape(shape), Dzx=D[:, Z, X].reshape(shape),
+            Dxz=D[:, X, Z].reshape(shape), Dxx=D[:, X, X].reshape(shape))
+        return R, K, dict(new, sigma=sig)
+
+    def make_state(self, w, mat, step, stage_filling, u1, load, iterations, residual,
+                   residuals=()):
+        """A State of quadrature-point values sorted along z."""
+        o = self._order
+        sig = mat["sigma"][o]
+        _, wi = self.strains(w)
+        zone = zones(sig, self.material) if self.case.plasticity else \
+            np.full(len(o), "elastic")
+        z = self.zq.ravel()[o]
+        eta, xi = interfaces(z, zone)
+        return State(step=step, stage=stage_of(zone, stage_filling), u1_bar=u1,
+                     load_factor=load, z_bar=z, w_bar=np.asarray(wi).ravel()[o],
+                     sigma_z_bar=sig[:, self.Z], sigma_x_bar=sig[:, self.X],
+                     sigma_y_bar=sig[:, self.Y], zone=zone, eta_bar=eta, xi_bar=xi,
+                     iterations=iterations, residual=residual,
+                     plastic_strain=equivalent_plastic_strain(mat["eps_p"][o]),
+                     residuals=tuple(residuals))
+
+    def apex_fraction(self, mat):
+        return float(np.mean(mat["region"] == APEX))
+
+
+def zones(sigma, material):
+    """'passive'/'active' where the stress is on the yield surface, else 'elastic'.
+
+    Uses the stress (x, y, z columns), not the last increment's return, so that
+    plastic material that is momentarily not loading still counts as plastic,
+    as in the slice theory.
+    """
+    f = yield_function(sigma, material)
+    scale = np.abs(sigma).max(axis=-1) + abs(material.c) + 1e-300
+    plastic = f >= -ZONE_TOL * scale
+    passive = sigma[:, 0] >= sigma[:, 2]
+    return np.where(plastic, np.where(passive, "passive", "active"), "elastic")

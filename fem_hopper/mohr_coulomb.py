@@ -1,0 +1,224 @@
+"""Perfectly plastic Mohr-Coulomb with a non-associated Mohr-Coulomb potential.
+
+A pure, vectorised constitutive update in principal stress space,
+``(strain, old state, parameters) -> (stress, tangent, new state)``, that
+imports nothing else of the package. **Compression is positive** for stress
+and strain (soil mechanics).
+
+Example
+-------
+>>> import numpy as np
+>>> from fem_hopper.mohr_coulomb import MohrCoulomb, return_map, initial_state
+>>> mat = MohrCoulomb(E=1.0, nu=0.3, phi=30.0, psi=0.0, c=0.0)
+>>> eps = np.array([[1e-3, 0.0, 0.0]])             # uniaxial compression strain
+>>> sig, D, st = return_map(eps, initial_state(1), mat)
+>>> bool(abs(sig[0, 0] / sig[0, 2] - mat.k) < 1e-12)  # on the limit sigma_1/sigma_3 = k
+True
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+ELASTIC, PLANE, EDGE_12, EDGE_23, APEX = 0, 1, 2, 3, 4
+REGION_NAMES = ("elastic", "plane", "edge_12", "edge_23", "apex")
+
+
+@dataclass(frozen=True)
+class MohrCoulomb:
+    """Material parameters (angles in degrees, any consistent stress unit).
+
+    ``apex_stiffness`` is the fraction of the elastic tangent used as the apex
+    tangent: the exact perfectly plastic apex tangent is zero, which makes the
+    global tangent singular where a free surface sits at the apex. The stress
+    returned at the apex is exact whatever this value.
+    """
+
+    E: float
+    nu: float
+    phi: float
+    psi: float
+    c: float = 0.0
+    apex_stiffness: float = 1e-6
+
+    @property
+    def lam(self):
+        return self.E * self.nu / ((1 + self.nu) * (1 - 2 * self.nu))
+
+    @property
+    def G(self):
+        return self.E / (2 * (1 + self.nu))
+
+    @property
+    def k(self):
+        s = math.sin(math.radians(self.phi))
+        return (1 + s) / (1 - s)
+
+    @property
+    def apex(self):
+        """Hydrostatic stress of the apex, -c cot(phi) (tension)."""
+        return -self.c / math.tan(math.radians(self.phi))
+
+    def elastic_matrix(self):
+        return self.lam * np.ones((3, 3)) + 2 * self.G * np.eye(3)
+
+
+def initial_state(n):
+    """Virgin state for n points: zero plastic strain."""
+    return {"eps_p": np.zeros((n, 3)), "region": np.zeros(n, dtype=int)}
+
+
+def yield_function(sigma, mat):
+    """f = (s1 - s3) - (s1 + s3) sin(phi) - 2 c cos(phi), s1 >= s2 >= s3 (any order in)."""
+    s = np.sort(sigma, axis=-1)
+    sp, cp = math.sin(math.radians(mat.phi)), math.cos(math.radians(mat.phi))
+    return (s[..., 2] - s[..., 0]) - (s[..., 2] + s[..., 0]) * sp - 2 * mat.c * cp
+
+
+def _scatter(order, coeffs):
+    """Vectors whose entry order[:, i] is coeffs[i] (sorted -> original axes)."""
+    out = np.empty(order.shape)
+    np.put_along_axis(out, order, np.broadcast_to(coeffs, order.shape), axis=-1)
+    return out
+
+
+def _D_dot(mat, a):
+    return mat.lam * a.sum(axis=-1, keepdims=True) + 2 * mat.G * a
+
+
+def _sorted(sigma, order):
+    return np.take_along_axis(sigma, order, axis=-1)
+
+
+def return_map(strain, state, mat):
+    """Implicit (closest-point in the energy norm) return for principal strains.
+
+    Parameters
+    ----------
+    strain : ndarray (n, 3)
+        Total principal strains in a fixed frame (for the 1D hopper: x, y, z),
+        compression positive.
+    state : dict
+        ``eps_p`` (n, 3): plastic strain at the start of the increment.
+    mat : MohrCoulomb
+
+    Returns
+    -------
+    stress : ndarray (n, 3)
+    tangent : ndarray (n, 3, 3)
+        Consistent tangent d stress / d strain in the same frame.
+    new_state : dict
+        ``eps_p`` (n, 3) and ``region`` (n,) with codes of ``REGION_NAMES``.
+
+    Notes
+    -----
+    With s1 >= s2 >= s3 the sorted trial stresses (compression positive), the
+    yield function is f = (s1 - s3) - (s1 + s3) sin phi - 2 c cos phi and the
+    potential g the same with psi. Both are linear, so every return is exact:
+
+    1. Trial stress sigma_tr = D (eps - eps_p_old); f(sigma_tr) <= 0: elastic.
+    2. Main plane: dgamma = f_tr / (a_f . D a_g), sigma = sigma_tr - dgamma D a_g,
+       with a_f = (1 - sin phi, 0, -(1 + sin phi)) and a_g likewise with psi.
+       Accepted if the order s1 >= s2 >= s3 survives.
+    3. Otherwise an edge: s1 = s2 if the main-plane result has s2 > s1, else
+       s2 = s3. Two active planes, two multipliers from a 2x2 linear system;
+       accepted if both are >= 0 and the result is not past the apex.
+    4. Otherwise the apex: sigma = -c cot(phi) on all three axes.
+
+    The consistent tangent is D - D a_g a_f^T D / (a_f . D a_g) on the plane,
+    D - D G (F^T D G)^-1 F^T D on an edge (F, G the two normals of each), and
+    ``apex_stiffness`` * D at the apex. The plastic strain increment is
+    sum dgamma_i a_g,i, which for psi = 0 is isochoric. All normals are built in
+    the sorted frame and scattered back, so the result does not depend on the
+    order in which the principal strains are given.
+    """
+    strain = np.asarray(strain, dtype=float)
+    n = strain.shape[0]
+    eps_p_old = state["eps_p"]
+    sig_tr = _D_dot(mat, strain - eps_p_old)
+    order = np.argsort(-sig_tr, axis=-1, kind="stable")
+    sf, cf = math.sin(math.radians(mat.phi)), math.cos(math.radians(mat.phi))
+    sg = math.sin(math.radians(mat.psi))
+    scale = np.abs(sig_tr).max(axis=-1) + abs(mat.c) + 1e-300
+    tol = 1e-12 * scale
+    f_tr = yield_function(sig_tr, mat)
+
+    # normals in the sorted frame: (s1, s3) plane, (s2, s3) plane, (s1, s2) plane
+    def plane(i, j, s):
+        v = np.zeros(3)
+        v[i], v[j] = 1 - s, -(1 + s)
+        return v
+
+    af13, ag13 = _scatter(order, plane(0, 2, sf)), _scatter(order, plane(0, 2, sg))
+    Dag13 = _D_dot(mat, ag13)
+    h13 = np.einsum("ni,ni->n", af13, Dag13)
+    dg_plane = f_tr / h13
+    sig_plane = sig_tr - dg_plane[:, None] * Dag13
+    s_pl = _sorted(sig_plane, order)
+    ok_plane = (s_pl[:, 0] >= s_pl[:, 1] - tol) & (s_pl[:, 1] >= s_pl[:, 2] - tol)
+    use_12 = s_pl[:, 1] > s_pl[:, 0]
+
+    second_f = np.where(use_12[:, None], _scatter(order, plane(1, 2, sf)),
+                        _scatter(order, plane(0, 1, sf)))
+    second_g = np.where(use_12[:, None], _scatter(order, plane(1, 2, sg)),
+                        _scatter(order, plane(0, 1, sg)))
+    F = np.stack([af13, second_f], axis=-1)                    # (n, 3, 2)
+    Gm = np.stack([ag13, second_g], axis=-1)
+    DG = mat.lam * Gm.sum(axis=1, keepdims=True) + 2 * mat.G * Gm
+    A = np.einsum("nia,nib->nab", F, DG)
+    f_vals = np.einsum("nia,ni->na", F, sig_tr) - 2 * mat.c * cf
+    with np.errstate(divide="ignore", invalid="ignore"):
+        dg_edge = np.linalg.solve(A, f_vals[..., None])[..., 0]
+    sig_edge = sig_tr - np.einsum("nia,na->ni", DG, dg_edge)
+    s_ed = _sorted(sig_edge, order)
+    ok_edge = (dg_edge >= -tol[:, None] / h13[:, None]).all(axis=1) & (
+        s_ed[:, 0] >= s_ed[:, 2] - tol)
+
+    region = np.full(n, ELASTIC)
+    plastic = f_tr > tol
+    region[plastic & ok_plane] = PLANE
+    on_edge = plastic & ~ok_plane & ok_edge
+    region[on_edge & use_12] = EDGE_12
+    region[on_edge & ~use_12] = EDGE_23
+    region[plastic & ~ok_plane & ~ok_edge] = APEX
+
+    D = mat.elastic_matrix()
+    stress = sig_tr.copy()
+    tangent = np.broadcast_to(D, (n, 3, 3)).copy()
+    p = region == PLANE
+    stress[p] = sig_plane[p]
+    tangent[p] -= np.einsum("ni,nj->nij", Dag13[p], _D_dot(mat, af13[p])) / h13[p, None, None]
+    e = (region == EDGE_12) | (region == EDGE_23)
+    stress[e] = sig_edge[e]
+    if e.any():
+        DF = mat.lam * F[e].sum(axis=1, keepdims=True) + 2 * mat.G * F[e]
+        tangent[e] -= np.einsum("nia,nab,njb->nij", DG[e], np.linalg.inv(A[e]), DF)
+    a = region == APEX
+    stress[a] = mat.apex
+    tangent[a] = mat.apex_stiffness * D
+    # eps_p = eps - D^-1 sigma holds for every region, the apex included
+    eps_p = strain - _compliance_dot(mat, stress)
+    eps_p[region == ELASTIC] = eps_p_old[region == ELASTIC]
+    return stress, tangent, {"eps_p": eps_p, "region": region}
+
+
+def _compliance_dot(mat, sigma):
+    E, nu = mat.E, mat.nu
+    return ((1 + nu) * sigma - nu * sigma.sum(axis=-1, keepdims=True)) / E
+
+
+def elastic_update(strain, state, mat):
+    """Linear elastic update with the same signature (yield disabled)."""
+    strain = np.asarray(strain, dtype=float)
+    n = strain.shape[0]
+    stress = _D_dot(mat, strain - state["eps_p"])
+    tangent = np.broadcast_to(mat.elastic_matrix(), (n, 3, 3)).copy()
+    return stress, tangent, {"eps_p": state["eps_p"], "region": np.zeros(n, dtype=int)}
+
+
+def equivalent_plastic_strain(eps_p):
+    """sqrt(2/3 eps_p : eps_p) of the (principal) plastic strain."""
+    return np.sqrt(2.0 / 3.0 * np.sum(np.asarray(eps_p) ** 2, axis=-1))

@@ -1,0 +1,191 @@
+"""Write States to the output contract: summary.json, history.csv, profiles.csv, VTU.
+
+The writer knows nothing of how a State was computed. Files are written as the
+run goes (one history row per converged increment, flushed; the profiles and a
+VTU file per recorded state), so a run that stops part way leaves everything
+it finished readable; :meth:`RunWriter.finish` then writes ``summary.json``
+with the status and where and why it stopped.
+
+Units: CSV columns without ``_bar`` are SI (m, Pa), with ``_bar`` the paper's
+normalised values. Compression positive, w positive downward,
+sigma_n = sigma_x/(1 - tan mu tan theta_w), tau_w = tan(mu) sigma_n.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import shutil
+import time
+from pathlib import Path
+
+import numpy as np
+
+HISTORY_COLUMNS = ("step", "stage", "u1", "u1_bar", "load_factor", "iterations", "residual",
+                   "eta_bar", "xi_bar", "sigma_n_max_bar", "z_bar_at_sigma_n_max",
+                   "sigma_z_bottom_bar")
+PROFILE_COLUMNS = ("step", "u1_bar", "z", "z_bar", "w", "w_bar", "sigma_z", "sigma_x",
+                   "sigma_y", "sigma_n", "tau_w", "sigma_z_bar", "sigma_x_bar", "sigma_y_bar",
+                   "sigma_n_bar", "tau_w_bar", "zone")
+ZONE_CODES = {"elastic": 0, "passive": 1, "active": 2}
+OWN_OUTPUTS = ("summary.json", "history.csv", "profiles.csv", "fields.pvd", "fields")
+
+
+def prepare_out_dir(out, force):
+    """Create ``out``; refuse a non-empty one unless ``force`` (then clear our files).
+
+    Returns an error message, or None when the folder is ready.
+    """
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        return f"--out {out} exists and is not a folder"
+    if out.is_dir() and any(out.iterdir()):
+        if not force:
+            return f"--out {out} is not empty (use --force to overwrite)"
+        for name in OWN_OUTPUTS:
+            p = out / name
+            if p.is_dir():
+                shutil.rmtree(p)
+            elif p.exists():
+                p.unlink()
+        for png in out.glob("*.png"):
+            png.unlink()
+    out.mkdir(parents=True, exist_ok=True)
+    return None
+
+
+def wall_values(case, state):
+    """Dimensional and normalised profile columns of one State (dict of arrays)."""
+    sc, dsc = case.stress_scale, case.displacement_scale
+    sn = case.wall_factor * state.sigma_x_bar
+    tw = case.tan_mu * sn
+    return {
+        "z": state.z_bar * case.z1, "z_bar": state.z_bar,
+        "w": state.w_bar * dsc, "w_bar": state.w_bar,
+        "sigma_z": state.sigma_z_bar * sc, "sigma_x": state.sigma_x_bar * sc,
+        "sigma_y": state.sigma_y_bar * sc, "sigma_n": sn * sc, "tau_w": tw * sc,
+        "sigma_z_bar": state.sigma_z_bar, "sigma_x_bar": state.sigma_x_bar,
+        "sigma_y_bar": state.sigma_y_bar, "sigma_n_bar": sn, "tau_w_bar": tw,
+    }
+
+
+def history_row(case, state):
+    sn = case.wall_factor * state.sigma_x_bar
+    i = int(np.argmax(sn))
+    return {
+        "step": state.step, "stage": state.stage,
+        "u1": state.u1_bar * case.displacement_scale, "u1_bar": state.u1_bar,
+        "load_factor": state.load_factor, "iterations": state.iterations,
+        "residual": state.residual, "eta_bar": state.eta_bar, "xi_bar": state.xi_bar,
+        "sigma_n_max_bar": float(sn[i]), "z_bar_at_sigma_n_max": float(state.z_bar[i]),
+        "sigma_z_bottom_bar": float(state.sigma_z_bar[0]),
+    }
+
+
+def _fmt(v):
+    if isinstance(v, (float, np.floating)):
+        return "nan" if math.isnan(v) else repr(float(v))
+    return str(v)
+
+
+class RunWriter:
+    """Streams one run's States to ``out``; see the module docstring."""
+
+    def __init__(self, out, case, model):
+        self.out, self.case, self.model = Path(out), case, model
+        self.t0 = time.perf_counter()
+        self.records = []          # (u1_bar, vtu name)
+        self.recorded_states = []
+        self.rows = []
+        self.newton = {"increments": 0, "iterations": 0, "max_iterations": 0, "cutbacks": 0}
+        self._hist = open(self.out / "history.csv", "w", newline="")
+        self._hist_csv = csv.writer(self._hist)
+        self._hist_csv.writerow(HISTORY_COLUMNS)
+        self._prof = open(self.out / "profiles.csv", "w", newline="")
+        self._prof_csv = csv.writer(self._prof)
+        self._prof_csv.writerow(PROFILE_COLUMNS)
+        (self.out / "fields").mkdir(exist_ok=True)
+        self.last = None
+
+    def add(self, state, recorded, cutbacks=0):
+        row = history_row(self.case, state)
+        self.rows.append(row)
+        self._hist_csv.writerow([_fmt(row[c]) for c in HISTORY_COLUMNS])
+        self._hist.flush()
+        self.last = state
+        if state.stage != "filling" or state.load_factor >= 1.0:
+            self.newton["increments"] += 1
+        self.newton["iterations"] += state.iterations
+        self.newton["max_iterations"] = max(self.newton["max_iterations"], state.iterations)
+        self.newton["cutbacks"] += cutbacks
+        if recorded:
+            self._record(state)
+
+    def _record(self, state):
+        cols = wall_values(self.case, state)
+        for i in range(len(state.z_bar)):
+            self._prof_csv.writerow([state.step, _fmt(state.u1_bar)]
+                                    + [_fmt(cols[c][i]) for c in PROFILE_COLUMNS[2:-1]]
+                                    + [state.zone[i]])
+        self._prof.flush()
+        name = f"fields/state_{len(self.records):04d}.vtu"
+        write_vtu(self.out / name, self.case, state, cols)
+        self.records.append((state.u1_bar, name))
+        self.recorded_states.append(state)
+        write_pvd(self.out / "fields.pvd", self.records)
+
+    def finish(self, status, reason="", where="", key_results=None, extra=None):
+        """Close the CSVs and write summary.json; returns the summary dict."""
+        self._hist.close()
+        self._prof.close()
+        n = max(self.newton["increments"], 1)
+        newton = dict(self.newton, mean_iterations=self.newton["iterations"] / n)
+        summary = {
+            "title": self.case.title, "model": self.model, "status": status,
+            "reason": reason, "stopped_at": where,
+            "elapsed_seconds": time.perf_counter() - self.t0,
+            "case": self.case.raw, "derived": self.case.derived(),
+            "newton": newton,
+            "last_converged": self.rows[-1] if self.rows else None,
+            "recorded_u1_bar": [r[0] for r in self.records],
+            "key_results": key_results or {},
+            "sign_convention": "compression positive; w and u1 positive downward",
+        }
+        if extra:
+            summary.update(extra)
+        (self.out / "summary.json").write_text(json.dumps(summary, indent=2, default=_json))
+        return summary
+
+
+def _json(obj):
+    if isinstance(obj, (np.floating, np.integer)):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    return str(obj)
+
+
+def write_vtu(path, case, state, cols=None):
+    """A line mesh along z (x = y = 0) with the profile fields as point data."""
+    import meshio
+    cols = cols or wall_values(case, state)
+    n = len(state.z_bar)
+    points = np.zeros((n, 3))
+    points[:, 2] = cols["z"]
+    cells = [("line", np.column_stack([np.arange(n - 1), np.arange(1, n)]))]
+    data = {k: np.asarray(v, dtype=float) for k, v in cols.items()}
+    data["zone"] = np.array([ZONE_CODES[z] for z in state.zone], dtype=float)
+    if state.plastic_strain is not None:
+        data["plastic_strain"] = np.asarray(state.plastic_strain, dtype=float)
+    meshio.write(str(path), meshio.Mesh(points, cells, point_data=data))
+
+
+def write_pvd(path, records):
+    lines = ['<?xml version="1.0"?>',
+             '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">',
+             "  <Collection>"]
+    lines += [f'    <DataSet timestep="{u:.12g}" group="" part="0" file="{name}"/>'
+              for u, name in records]
+    lines += ["  </Collection>", "</VTKFile>", ""]
+    Path(path).write_text("\n".join(lines))

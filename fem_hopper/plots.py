@@ -1,0 +1,102 @@
+"""PNG plots of States (matplotlib, Agg). Normalised units, compression positive."""
+
+from __future__ import annotations
+
+import math
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+ZONE_COLOURS = {"passive": "#f4c7c3", "active": "#c6dbef"}
+
+
+def _shade_zones(ax, state):
+    zone = np.asarray(state.zone)
+    z = state.z_bar
+    start = 0
+    for i in range(1, len(zone) + 1):
+        if i == len(zone) or zone[i] != zone[start]:
+            if zone[start] in ZONE_COLOURS:
+                ax.axhspan(z[start], z[i - 1], color=ZONE_COLOURS[zone[start]], alpha=0.6,
+                           lw=0)
+            start = i
+
+
+def plot_state(case, state, path, model):
+    """sigma_z, sigma_x, sigma_y, sigma_n against z_bar, plastic zones shaded."""
+    fig, ax = plt.subplots(figsize=(5.5, 6))
+    _shade_zones(ax, state)
+    ax.plot(state.sigma_z_bar, state.z_bar, label="sigma_z_bar")
+    ax.plot(state.sigma_x_bar, state.z_bar, label="sigma_x_bar")
+    ax.plot(state.sigma_y_bar, state.z_bar, label="sigma_y_bar")
+    ax.plot(case.wall_factor * state.sigma_x_bar, state.z_bar, "k", lw=2, label="sigma_n_bar")
+    ax.set_xlabel("stress / (gamma z1), compression positive")
+    ax.set_ylabel("z_bar = z / z1 (up from apex)")
+    ax.set_title(f"{model}: {state.stage}, u1_bar = {state.u1_bar:.4g}\n"
+                 "shaded: red passive, blue active")
+    ax.legend(loc="lower right", fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_sigma_n(case, states, path, model, reference=None):
+    """Wall pressure sigma_n_bar(z_bar) for every recorded state (optional reference)."""
+    fig, ax = plt.subplots(figsize=(5.5, 6))
+    for i, s in enumerate(states):
+        line, = ax.plot(case.wall_factor * s.sigma_x_bar, s.z_bar,
+                        label=f"u1_bar = {s.u1_bar:.4g}")
+        if reference is not None:
+            r = reference[i]
+            ax.plot(case.wall_factor * r.sigma_x_bar, r.z_bar, "--", color=line.get_color(),
+                    lw=1)
+    ax.set_xlabel("sigma_n_bar = sigma_n / (gamma z1)")
+    ax.set_ylabel("z_bar")
+    title = f"{model}: wall normal pressure"
+    if reference is not None:
+        title += " (dashed: slice theory)"
+    ax.set_title(title)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_history(rows, path, model):
+    """Peak wall pressure (at the moving interface in stage 2) against u1_bar."""
+    rows = [r for r in rows if r["stage"] != "filling"]
+    if not rows:
+        return
+    u = np.array([r["u1_bar"] for r in rows])
+    sn = np.array([r["sigma_n_max_bar"] for r in rows])
+    xi = np.array([r["xi_bar"] for r in rows], dtype=float)
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(6, 6), sharex=True)
+    a1.plot(u, sn, "k.-", ms=3)
+    a1.set_ylabel("max_z sigma_n_bar")
+    a1.set_title(f"{model}: peak wall pressure during discharge")
+    a1.grid(alpha=0.3)
+    a2.plot(u, xi, ".-", ms=3, label="xi_bar (top of outlet passive zone)")
+    a2.plot(u, [r["eta_bar"] for r in rows], ".-", ms=3, label="eta_bar (bottom of top zone)")
+    a2.set_xlabel("u1_bar = E u1 / (gamma z1^2)")
+    a2.set_ylabel("z_bar")
+    a2.legend(fontsize=8)
+    a2.grid(alpha=0.3)
+    if np.nanmin(u) > 0 and not math.isclose(np.nanmax(u), np.nanmin(u)):
+        a2.set_xscale("log")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def write_plots(out, case, writer, model, reference=None):
+    states = writer.recorded_states
+    for i, s in enumerate(states):
+        plot_state(case, s, out / f"state_{i:04d}.png", model)
+    if states:
+        plot_sigma_n(case, states, out / "sigma_n.png", model, reference)
+    plot_history(writer.rows, out / "history.png", model)

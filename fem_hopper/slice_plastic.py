@@ -1,0 +1,116 @@
+"""Plastic zones of the slice model (``SLICE_THEORY.md`` section 6).
+
+In a plastic zone sigma_x = kappa sigma_z (kappa = k passive, 1/k active) and the
+equilibrium ODE z sigma_z' + (1 - alpha1 kappa) sigma_z = -z is solved through an
+anchor point (z0, s0):
+
+    sigma_z(z) = s0 (z/z0)^(m+1) - z expm1(m ln(z/z0))/m,     m = alpha1 kappa - 2,
+
+which is the closed form C z^(m+1) + z/m written so that m -> 0 gives the
+logarithmic case z (C - ln z) without cancellation.
+
+The displacement follows from compatibility with the plastic strain ratio of a
+Mohr-Coulomb potential with dilatancy psi (fixed principal axes, no unloading):
+eps_z^p = -M eps_x^p in a passive zone, M = (1 + sin psi)/(1 - sin psi), and
+eps_x^p = -M eps_z^p in an active zone. That gives the linear ODE
+
+    u' + (M/z) u = eps_z^e + M eps_x^e   (passive),
+
+so z^M u(z) = z0^M u(z0) + c_M * integral_{z0}^{z} s^M sigma_z(s) ds. For psi = 0,
+M = 1 and this is the volumetric identity (z u)' = z eps_v^e.
+
+Example
+-------
+>>> from fem_hopper.slice_plastic import PlasticZone
+>>> zone = PlasticZone(alpha1=3.0, kappa=3.0, z0=15.0, s0=0.0, nu=1/3, M=1.0)
+>>> round(float(zone.sigma_z(1.0)), 6)   # (1/7)(1 - 15^-7)
+0.142857
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(64)
+
+
+@dataclass(frozen=True)
+class PlasticZone:
+    """A plastic zone anchored at (z0, s0): sigma_x = kappa sigma_z."""
+
+    alpha1: float
+    kappa: float
+    z0: float
+    s0: float
+    nu: float
+    M: float = 1.0
+
+    @property
+    def m(self):
+        return self.alpha1 * self.kappa - 2
+
+    @property
+    def passive(self):
+        return self.kappa >= 1
+
+    def sigma_z(self, z):
+        z = np.asarray(z, dtype=float)
+        m = self.m
+        t = np.log(z / self.z0)
+        part = -z * t if m == 0 else -z * np.expm1(m * t) / m
+        return self.s0 * np.exp((m + 1) * t) + part
+
+    def sigma_x(self, z):
+        return self.kappa * self.sigma_z(z)
+
+    def sigma_y(self, z):
+        # eps_y^p = 0 while sigma_y is intermediate, so plane-strain elasticity holds
+        return self.nu * (1 + self.kappa) * self.sigma_z(z)
+
+    def dsigma_z(self, z):
+        z = np.asarray(z, dtype=float)
+        return ((self.alpha1 * self.kappa - 1) * self.sigma_z(z) - z) / z
+
+    @property
+    def flow_ratio(self):
+        """Exponent a of the displacement ODE (z^a u)' = z^a c_M sigma_z."""
+        return self.M if self.passive else 1.0 / self.M
+
+    @property
+    def c_M(self):
+        """(eps_z^e + a eps_x^e)/sigma_z for the zone's fixed stress ratio."""
+        nu, a, kap = self.nu, self.flow_ratio, self.kappa
+        d = nu / (1 - nu)
+        return (1 - nu ** 2) * ((1 - a * d) + kap * (a - d))
+
+    def moment(self, za, zb, a):
+        """integral_{za}^{zb} s^a sigma_z(s) ds (closed form, quadrature near m = 0)."""
+        m = self.m
+        if abs(m) < 1e-6:
+            return self._moment_quadrature(za, zb, a)
+        A = self.s0 * self.z0 ** -(m + 1)
+        B = self.z0 ** -m / m
+
+        def prim(s):
+            return (A - B) * s ** (a + m + 2) / (a + m + 2) + s ** (a + 2) / (m * (a + 2))
+        return prim(zb) - prim(za)
+
+    def _moment_quadrature(self, za, zb, a):
+        zb = np.asarray(zb, dtype=float)
+        half = 0.5 * (zb - za)
+        s = half[..., None] * _GL_X + 0.5 * (zb + za)[..., None]
+        return half * np.sum(_GL_W * s ** a * self.sigma_z(s), axis=-1)
+
+    def u_from(self, z_start, u_start, z):
+        """Displacement at z, integrating the flow ODE from (z_start, u_start)."""
+        a = self.flow_ratio
+        z = np.asarray(z, dtype=float)
+        return (z_start ** a * u_start + self.c_M * self.moment(z_start, z, a)) / z ** a
+
+
+def top_passive_zone(alpha1, k, N, nu, M=1.0):
+    """The passive zone reaching the free surface: sigma_z(N) = 0."""
+    return PlasticZone(alpha1=alpha1, kappa=k, z0=N, s0=0.0, nu=nu, M=M)

@@ -1,0 +1,229 @@
+"""The paper's slice-element solution for filling and every stage of discharge.
+
+Normalised units throughout (gamma = E = 1, z in [1, N]); compression positive,
+u (``w``) downward. ``SLICE_THEORY.md`` sections 8-9 give the equations:
+
+* filling and stage 1: elastic E on [1, eta] below passive P' on [eta, N], eta
+  from u^E(1; eta) = u1;
+* stage 2: passive P'' on [1, xi], E on [xi, eta], P' on [eta, N], with eta(xi)
+  the non-trivial root of k sigma_z^E(xi; eta) = sigma_x^E(xi; eta) and u1(xi)
+  from the plastic-zone flow rule;
+* stage 3: fully passive, once xi meets eta. The meeting point is where the
+  E-zone stress path is tangent to the passive limit at eta.
+
+Every transition is found by root finding, never assumed.
+
+Example
+-------
+>>> from fem_hopper.slice_theory import SliceTheory
+>>> th = SliceTheory(nu=1/3, alpha1=3.0, k=3.0, N=15.0)
+>>> round(th.eta_filling, 6), round(th.u1_first_passive, 6)
+(14.385663, 1.142001)
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+from scipy.optimize import brentq
+
+from .errors import TheoryInvalidError
+from .slice_elastic import ElasticBasis, elastic_solution, zone_matching
+from .slice_plastic import PlasticZone, top_passive_zone
+
+_XTOL = 1e-13
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """The zones of one state, bottom first: a tuple of (za, zb, label, zone, u)."""
+
+    u1: float
+    stage: str
+    parts: tuple
+    eta: float = float("nan")
+    xi: float = float("nan")
+
+    def evaluate(self, z):
+        """Profiles at the sorted points z: dict of u, sigma_z, sigma_x, sigma_y, zone."""
+        z = np.asarray(z, dtype=float)
+        out = {name: np.empty_like(z) for name in ("u", "sigma_z", "sigma_x", "sigma_y")}
+        zone = np.empty(z.shape, dtype=object)
+        for za, zb, label, part, ufun in self.parts:
+            sel = (z >= za) & (z <= zb)
+            if not sel.any():
+                continue
+            zs = z[sel]
+            out["sigma_z"][sel] = part.sigma_z(zs)
+            out["sigma_x"][sel] = part.sigma_x(zs)
+            out["sigma_y"][sel] = part.sigma_y(zs)
+            out["u"][sel] = ufun(zs)
+            zone[sel] = label
+        out["zone"] = zone
+        return out
+
+    def points(self, n=401):
+        """n evenly spaced points on [1, N] plus both sides of every interface."""
+        z = np.linspace(self.parts[0][0], self.parts[-1][1], n)
+        cuts = [p[1] for p in self.parts[:-1]]
+        return np.unique(np.concatenate([z, cuts]))
+
+
+class SliceTheory:
+    """Closed-form slice solution for one parameter set (normalised units).
+
+    Parameters
+    ----------
+    nu, alpha1, k, N : float
+        Poisson's ratio, wall factor, passive coefficient, z2/z1.
+    psi : float
+        Dilatancy angle [deg] of the plastic potential (0: isochoric flow).
+    plasticity : bool
+        False gives the pure elastic closed form.
+    """
+
+    def __init__(self, nu, alpha1, k, N, psi=0.0, plasticity=True):
+        self.nu, self.alpha1, self.k, self.N = nu, alpha1, k, N
+        s = math.sin(math.radians(psi))
+        self.M = (1 + s) / (1 - s)
+        self.plasticity = plasticity
+        self.basis = ElasticBasis(nu, alpha1)
+        self.top = top_passive_zone(alpha1, k, N, nu, self.M)
+        if plasticity and nu * (1 + k) < 1:
+            raise TheoryInvalidError(
+                f"slice theory invalid: k = {k:.6g} < (1 - nu)/nu = {(1 - nu) / nu:.6g}, "
+                "the outlet is active after filling and sigma_y leaves the intermediate "
+                "position (use the 1D FE model)")
+
+    @classmethod
+    def from_case(cls, case):
+        return cls(case.nu, case.alpha1, case.k, case.N, case.psi, case.plasticity)
+
+    # -- elastic zone below P' -------------------------------------------------
+    def elastic_below(self, eta):
+        """E zone continuous in sigma_z and sigma_x with P' at eta."""
+        s = float(self.top.sigma_z(eta))
+        return zone_matching(self.basis, eta, s, self.k * s)
+
+    def _yield_gap(self, z, eta):
+        """k sigma_z^E - sigma_x^E at z for the E zone ending at eta (>= 0 inside)."""
+        e = self.elastic_below(eta)
+        return self.k * float(e.sigma_z(z)) - float(e.sigma_x(z))
+
+    def _tangency(self, eta):
+        e = self.elastic_below(eta)
+        return self.k * float(e.dsigma_z(eta)) - float(e.dsigma_x(eta))
+
+    def _gap_quotient(self, eta, xi):
+        # divide out the trivial root eta = xi; its limit there is -tangency(xi)
+        if eta - xi < 1e-7 * xi:
+            return -self._tangency(xi)
+        return self._yield_gap(xi, eta) / (eta - xi)
+
+    def eta_of_xi(self, xi):
+        """Lower end of P' when the outlet passive zone P'' reaches xi."""
+        if self._gap_quotient(xi, xi) >= 0:
+            return xi  # at or past the tangency: P'' and P' have met
+        return brentq(self._gap_quotient, xi, self.N, args=(xi,), xtol=_XTOL)
+
+    # -- transitions -----------------------------------------------------------
+    @cached_property
+    def eta_first_passive(self):
+        """eta when the outlet first yields passively (end of stage 1)."""
+        if self._gap_quotient(1.0, 1.0) >= 0:
+            raise TheoryInvalidError("slice theory invalid: the outlet is passive at once")
+        return self.eta_of_xi(1.0)
+
+    @cached_property
+    def u1_first_passive(self):
+        """u1_bar at which the outlet first yields passively."""
+        return float(self.elastic_below(self.eta_first_passive).u(1.0))
+
+    @cached_property
+    def eta_filling(self):
+        """eta at the end of filling (u1 = 0)."""
+        if self.u1_first_passive <= 0:
+            raise TheoryInvalidError(
+                "slice theory invalid: the outlet yields passively during filling")
+        return self.eta_of_u1_stage1(0.0)
+
+    def eta_of_u1_stage1(self, u1):
+        return brentq(lambda eta: float(self.elastic_below(eta).u(1.0)) - u1,
+                      self.eta_first_passive, self.N, xtol=_XTOL)
+
+    @cached_property
+    def xi_fully_passive(self):
+        """Where P'' meets P': the E-zone stress path is tangent to the limit."""
+        return brentq(self._tangency, 1.0, self.eta_first_passive, xtol=_XTOL)
+
+    @cached_property
+    def u1_fully_passive(self):
+        """u1_bar at which the hopper becomes fully passive."""
+        return self.u1_of_xi(self.xi_fully_passive, self.xi_fully_passive)
+
+    # -- stage 2 ---------------------------------------------------------------
+    def _bottom_zone(self, xi, e):
+        s = float(e.sigma_z(xi))
+        return PlasticZone(self.alpha1, self.k, xi, s, self.nu, self.M)
+
+    def u1_of_xi(self, xi, eta=None):
+        """Outlet displacement when P'' reaches xi (integrating down from xi)."""
+        eta = self.eta_of_xi(xi) if eta is None else eta
+        e = self.elastic_below(eta)
+        bottom = self._bottom_zone(xi, e)
+        return float(bottom.u_from(xi, float(e.u(xi)), 1.0))
+
+    @cached_property
+    def stage2_table(self):
+        """(xi, eta, u1) on a grid through stage 2, for bracketing and peaks."""
+        xi = 1.0 + (self.xi_fully_passive - 1.0) * np.linspace(0, 1, 41) ** 1.5
+        eta = np.array([self.eta_of_xi(x) for x in xi[:-1]] + [self.xi_fully_passive])
+        u1 = np.array([self.u1_of_xi(x, h) for x, h in zip(xi, eta)])
+        u1[0] = self.u1_first_passive
+        return xi, eta, u1
+
+    def xi_of_u1(self, u1):
+        xi, _, u = self.stage2_table
+        i = int(np.clip(np.searchsorted(u, u1), 1, len(u) - 1))
+        return brentq(lambda x: self.u1_of_xi(x) - u1, xi[i - 1], xi[i], xtol=_XTOL)
+
+    # -- states ----------------------------------------------------------------
+    def snapshot(self, u1):
+        """The zones at outlet displacement u1_bar >= 0."""
+        if not self.plasticity:
+            e = elastic_solution(self.basis, self.N, u1)
+            return Snapshot(u1, "filling" if u1 == 0 else "discharge-1",
+                            ((1.0, self.N, "elastic", e, e.u),))
+        if u1 <= self.u1_first_passive:
+            return self._two_zone(u1)
+        if u1 < self.u1_fully_passive:
+            xi = self.xi_of_u1(u1)
+            return self._three_zone(xi, self.eta_of_xi(xi), u1)
+        return self._fully_passive(u1)
+
+    def _two_zone(self, u1):
+        eta = self.eta_of_u1_stage1(u1) if u1 > 0 else self.eta_filling
+        e = self.elastic_below(eta)
+        ue = float(e.u(eta))
+        return Snapshot(u1, "filling" if u1 == 0 else "discharge-1", (
+            (1.0, eta, "elastic", e, e.u),
+            (eta, self.N, "passive", self.top, lambda z: self.top.u_from(eta, ue, z))),
+            eta=eta)
+
+    def _three_zone(self, xi, eta, u1):
+        e = self.elastic_below(eta)
+        bottom = self._bottom_zone(xi, e)
+        uxi, ueta = float(e.u(xi)), float(e.u(eta))
+        return Snapshot(u1, "discharge-2", (
+            (1.0, xi, "passive", bottom, lambda z: bottom.u_from(xi, uxi, z)),
+            (xi, eta, "elastic", e, e.u),
+            (eta, self.N, "passive", self.top, lambda z: self.top.u_from(eta, ueta, z))),
+            eta=eta, xi=xi)
+
+    def _fully_passive(self, u1):
+        return Snapshot(u1, "discharge-3", (
+            (1.0, self.N, "passive", self.top, lambda z: self.top.u_from(1.0, u1, z)),))
+

@@ -1,0 +1,79 @@
+"""The State every model produces and every writer consumes.
+
+A State holds one converged (or analytic) state of the hopper in the paper's
+normalised units (``_bar``): z_bar = z/z1, sigma_bar = sigma/(gamma z1),
+w_bar = E w/(gamma z1^2). Compression is positive and w is positive downward.
+Stresses are the principal ones of the slice model (sigma_z, sigma_x, sigma_y);
+the wall pressure is sigma_n = sigma_x/(1 - tan mu tan theta_w).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+ZONES = ("elastic", "passive", "active")
+
+
+@dataclass(frozen=True)
+class State:
+    """One state of the hopper (normalised, compression positive)."""
+
+    step: int
+    stage: str
+    u1_bar: float
+    load_factor: float
+    z_bar: np.ndarray
+    w_bar: np.ndarray
+    sigma_z_bar: np.ndarray
+    sigma_x_bar: np.ndarray
+    sigma_y_bar: np.ndarray
+    zone: np.ndarray
+    eta_bar: float = float("nan")
+    xi_bar: float = float("nan")
+    iterations: int = 0
+    residual: float = 0.0
+    plastic_strain: np.ndarray | None = None
+    residuals: tuple = field(default=(), repr=False)
+
+
+def stage_of(zone, filling):
+    """Name of the loading stage from the zone pattern along z (bottom first).
+
+    ``filling`` while gravity is ramped; then ``discharge-1`` (outlet elastic),
+    ``discharge-2`` (passive zone at the outlet, elastic material above it) or
+    ``discharge-3`` (fully passive).
+    """
+    if filling:
+        return "filling"
+    zone = np.asarray(zone)
+    if zone[0] != "passive":
+        return "discharge-1"
+    if np.all(zone == "passive"):
+        return "discharge-3"
+    return "discharge-2"
+
+
+def interfaces(z, zone):
+    """(eta, xi) from a zone pattern sampled at increasing z.
+
+    eta is the lower end of the passive run that reaches the free surface, xi the
+    upper end of the passive run that starts at the outlet, each placed halfway
+    between the last sample inside the run and the first outside it. Either is
+    nan where its run is absent, and both are nan once the column is fully
+    passive (the interfaces have met and vanished).
+    """
+    z = np.asarray(z)
+    passive = np.asarray(zone) == "passive"
+    if passive.all():
+        return float("nan"), float("nan")
+    not_passive = np.flatnonzero(~passive)
+    eta = xi = float("nan")
+    if passive[-1]:
+        i = not_passive[-1]
+        eta = 0.5 * (z[i] + z[i + 1])
+    if passive[0]:
+        j = not_passive[0]
+        xi = 0.5 * (z[j - 1] + z[j])
+    return float(eta), float(xi)

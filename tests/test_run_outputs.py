@@ -1,0 +1,111 @@
+"""The output contract of `fem-hopper run`, failures part way and Ctrl-C."""
+
+import csv
+import json
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from conftest import cli
+from fem_hopper.output import HISTORY_COLUMNS, PROFILE_COLUMNS
+
+SMALL = {"discharge": {"u1_bar_max": 12.0, "steps": 24, "record": [0.5, 5.0]},
+         "model": {"elements": 60}}
+
+
+def read_csv(path):
+    with open(path) as fh:
+        return list(csv.DictReader(fh))
+
+
+@pytest.mark.parametrize("model", ["theory", "1d"])
+def test_run_writes_the_contract(case_file, tmp_path, model):
+    out = tmp_path / "out"
+    r = cli("run", case_file(**SMALL), "--out", out, "--model", model, "--quiet")
+    assert r.returncode == 0, r.stderr
+    assert r.stderr == ""   # --quiet
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "completed" and summary["model"] == model
+    assert summary["derived"]["alpha1"] == pytest.approx(3.0, rel=1e-12)
+    hist = read_csv(out / "history.csv")
+    assert tuple(hist[0]) == HISTORY_COLUMNS
+    assert float(hist[-1]["u1_bar"]) == 12.0
+    prof = read_csv(out / "profiles.csv")
+    assert tuple(prof[0]) == PROFILE_COLUMNS
+    assert sorted({float(p["u1_bar"]) for p in prof}) == [0.0, 0.5, 5.0]
+    # sigma_n = sigma_x/(1 - tan 30 tan 30) = 1.5 sigma_x
+    p = prof[10]
+    assert float(p["sigma_n"]) == pytest.approx(float(p["sigma_x"]) * 1.5, rel=1e-12)
+    assert {p["zone"] for p in prof} <= {"elastic", "passive", "active"}
+    for name in ("sigma_n.png", "history.png", "fields.pvd"):
+        assert (out / name).is_file()
+
+
+def test_vtu_reads_back_with_pyvista(case_file, tmp_path):
+    pv = pytest.importorskip("pyvista")
+    out = tmp_path / "out"
+    assert cli("run", case_file(**SMALL), "--out", out, "--quiet").returncode == 0
+    prof = read_csv(out / "profiles.csv")
+    grid = pv.read(out / "fields" / "state_0002.vtu")
+    last = [p for p in prof if float(p["u1_bar"]) == 5.0]
+    np.testing.assert_allclose(grid.point_data["sigma_n"], [float(p["sigma_n"]) for p in last],
+                               rtol=1e-12)
+    np.testing.assert_allclose(grid.points[:, 2], [float(p["z"]) for p in last], rtol=1e-12)
+    assert "plastic_strain" in grid.point_data and "zone" in grid.point_data
+    pvd = (out / "fields.pvd").read_text()
+    assert pvd.count("<DataSet") == 3
+
+
+def test_non_empty_out_is_refused_and_untouched(case_file, tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "keep.txt").write_text("mine")
+    r = cli("run", case_file(**SMALL), "--out", out)
+    assert r.returncode == 2 and "not empty" in r.stderr
+    assert [f.name for f in out.iterdir()] == ["keep.txt"]
+    r = cli("run", case_file(**SMALL), "--out", out, "--force", "--quiet")
+    assert r.returncode == 0
+
+
+def test_failure_part_way_keeps_finished_increments(case_file, tmp_path):
+    out = tmp_path / "out"
+    # four Newton iterations and no cut-back: the (linear) filling converges, the
+    # large plastic discharge increments cannot
+    case = case_file(discharge={"u1_bar_max": 12.0, "steps": 3, "record": [0.5, 5.0]},
+                     model={"elements": 60},
+                     solver={"max_iterations": 4, "max_cutbacks": 0})
+    r = cli("run", case, "--out", out, "--quiet")
+    assert r.returncode == 1
+    assert "error: run failed at step" in r.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "failed"
+    assert "failed after 0 cut-backs" in summary["reason"]
+    hist = read_csv(out / "history.csv")
+    assert len(hist) >= 1
+    assert summary["last_converged"]["step"] == int(hist[-1]["step"])
+    assert summary["stopped_at"].startswith(f"step {len(hist) + 1}")
+
+
+def test_ctrl_c_keeps_finished_increments(case_file, tmp_path):
+    out = tmp_path / "out"
+    case = case_file(discharge={"u1_bar_max": 300.0, "steps": 4000}, model={"elements": 400})
+    p = subprocess.Popen([sys.executable, "-m", "fem_hopper", "run", str(case), "--out",
+                          str(out), "--quiet"], stderr=subprocess.PIPE, text=True)
+    hist = out / "history.csv"
+    deadline = time.time() + 60
+    while time.time() < deadline:
+        if hist.exists() and len(hist.read_text().splitlines()) > 20:
+            break
+        time.sleep(0.05)
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 130, err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "interrupted"
+    rows = read_csv(hist)
+    assert len(rows) >= 20 and summary["last_converged"]["step"] == int(rows[-1]["step"])
+    assert "Traceback" not in err
