@@ -69,7 +69,7 @@ def _states(case, model):
             raise TheoryInvalidError(f"{case.source}: slice theory invalid: {why}")
         th = SliceTheory.from_case(case)
         if case.plasticity:  # find every transition before anything is written
-            th.eta_filling, th.u1_fully_passive
+            _ = (th.eta_filling, th.u1_fully_passive)
         recorded = {0} | {i + 1 for i, u in enumerate(case.discharge_schedule())
                           if case.is_recorded(float(u))}
         gen = ((s, s.step in recorded, 0) for s in run_theory(case))
@@ -80,7 +80,7 @@ def _states(case, model):
         targets = loading_programme(case)
         gen = run_increments(SliceFE(case), targets, case.tolerance, case.max_iterations,
                              case.max_cutbacks)
-        return gen, len(targets), lambda: {}
+        return gen, len(targets), dict
     raise CaseError(f"{case.source}: [model] kind = '2d' is not implemented yet "
                     "(allowed now: theory, 1d)")
 
@@ -112,8 +112,8 @@ def cmd_run(args):
     summary = writer.finish(status, reason, where, results)
     reference = None
     if model != "theory" and status == "completed" and case.theory_validity()[0]:
-        from .theory_model import state_of
         from .slice_theory import SliceTheory
+        from .theory_model import state_of
         th = SliceTheory.from_case(case)
         reference = [state_of(th, th.snapshot(s.u1_bar), s.step) for s in
                      writer.recorded_states]

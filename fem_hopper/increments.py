@@ -82,6 +82,11 @@ class Newton:
             residuals.append(res)
             if not math.isfinite(res):
                 raise _Diverged("non-finite residual")
+            if it >= 4 and res > 10 * min(residuals):
+                # growing again after the early iterations: cut back now rather than
+                # spend the remaining iterations (stage 2 has almost no deviatoric
+                # stiffness at the outlet, and a diverging start does not recover)
+                raise _Diverged(f"diverging at iteration {it} (relative residual {res:.3g})")
             if res <= self.tol and _norm(dw) <= math.sqrt(self.tol) * max(_norm(w), 1e-300):
                 return w, trial, it, res, residuals
         raise _Diverged(f"no convergence in {self.max_iterations} iterations "

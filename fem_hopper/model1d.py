@@ -26,8 +26,15 @@ from __future__ import annotations
 import numpy as np
 from skfem import Basis, BilinearForm, ElementLineP1, ElementLineP2, LinearForm, MeshLine
 
-from .mohr_coulomb import (APEX, MohrCoulomb, elastic_update, equivalent_plastic_strain,
-                           initial_state, return_map, yield_function)
+from .mohr_coulomb import (
+    APEX,
+    MohrCoulomb,
+    elastic_update,
+    equivalent_plastic_strain,
+    initial_state,
+    return_map,
+    yield_function,
+)
 from .state import State, interfaces, stage_of
 
 # Chosen by the integration-order study (verification/INTEGRATION.md): reduced

@@ -139,12 +139,27 @@ def return_map(strain, state, mat):
     n = strain.shape[0]
     eps_p_old = state["eps_p"]
     sig_tr = _D_dot(mat, strain - eps_p_old)
+    scale = np.abs(sig_tr).max(axis=-1) + abs(mat.c) + 1e-300
+    f_tr = yield_function(sig_tr, mat)
+    stress = sig_tr.copy()
+    tangent = np.broadcast_to(mat.elastic_matrix(), (n, 3, 3)).copy()
+    region = np.full(n, ELASTIC)
+    plastic = np.flatnonzero(f_tr > 1e-12 * scale)
+    if plastic.size:
+        # only the yielding points pay for the returns
+        s, t, r = _plastic_return(sig_tr[plastic], f_tr[plastic], 1e-12 * scale[plastic], mat)
+        stress[plastic], tangent[plastic], region[plastic] = s, t, r
+    # eps_p = eps - D^-1 sigma holds for every plastic region, the apex included
+    eps_p = eps_p_old.copy()
+    eps_p[plastic] = strain[plastic] - _compliance_dot(mat, stress[plastic])
+    return stress, tangent, {"eps_p": eps_p, "region": region}
+
+
+def _plastic_return(sig_tr, f_tr, tol, mat):
+    """Stress, tangent and region of trial states known to violate the yield condition."""
     order = np.argsort(-sig_tr, axis=-1, kind="stable")
     sf, cf = math.sin(math.radians(mat.phi)), math.cos(math.radians(mat.phi))
     sg = math.sin(math.radians(mat.psi))
-    scale = np.abs(sig_tr).max(axis=-1) + abs(mat.c) + 1e-300
-    tol = 1e-12 * scale
-    f_tr = yield_function(sig_tr, mat)
 
     # normals in the sorted frame: (s1, s3) plane, (s2, s3) plane, (s1, s2) plane
     def plane(i, j, s):
@@ -152,57 +167,39 @@ def return_map(strain, state, mat):
         v[i], v[j] = 1 - s, -(1 + s)
         return v
 
+    D = mat.elastic_matrix()
     af13, ag13 = _scatter(order, plane(0, 2, sf)), _scatter(order, plane(0, 2, sg))
     Dag13 = _D_dot(mat, ag13)
     h13 = np.einsum("ni,ni->n", af13, Dag13)
-    dg_plane = f_tr / h13
-    sig_plane = sig_tr - dg_plane[:, None] * Dag13
-    s_pl = _sorted(sig_plane, order)
-    ok_plane = (s_pl[:, 0] >= s_pl[:, 1] - tol) & (s_pl[:, 1] >= s_pl[:, 2] - tol)
-    use_12 = s_pl[:, 1] > s_pl[:, 0]
-
-    second_f = np.where(use_12[:, None], _scatter(order, plane(1, 2, sf)),
-                        _scatter(order, plane(0, 1, sf)))
-    second_g = np.where(use_12[:, None], _scatter(order, plane(1, 2, sg)),
-                        _scatter(order, plane(0, 1, sg)))
-    F = np.stack([af13, second_f], axis=-1)                    # (n, 3, 2)
-    Gm = np.stack([ag13, second_g], axis=-1)
+    stress = sig_tr - (f_tr / h13)[:, None] * Dag13
+    tangent = D - np.einsum("ni,nj->nij", Dag13, _D_dot(mat, af13)) / h13[:, None, None]
+    region = np.full(len(f_tr), PLANE)
+    s_pl = _sorted(stress, order)
+    off = np.flatnonzero(~((s_pl[:, 0] >= s_pl[:, 1] - tol) & (s_pl[:, 1] >= s_pl[:, 2] - tol)))
+    if off.size == 0:
+        return stress, tangent, region
+    o, tr, tl = order[off], sig_tr[off], tol[off]
+    use_12 = s_pl[off, 1] > s_pl[off, 0]
+    second_f = np.where(use_12[:, None], _scatter(o, plane(1, 2, sf)),
+                        _scatter(o, plane(0, 1, sf)))
+    second_g = np.where(use_12[:, None], _scatter(o, plane(1, 2, sg)),
+                        _scatter(o, plane(0, 1, sg)))
+    F = np.stack([af13[off], second_f], axis=-1)                 # (m, 3, 2)
+    Gm = np.stack([ag13[off], second_g], axis=-1)
     DG = mat.lam * Gm.sum(axis=1, keepdims=True) + 2 * mat.G * Gm
     A = np.einsum("nia,nib->nab", F, DG)
-    f_vals = np.einsum("nia,ni->na", F, sig_tr) - 2 * mat.c * cf
-    with np.errstate(divide="ignore", invalid="ignore"):
-        dg_edge = np.linalg.solve(A, f_vals[..., None])[..., 0]
-    sig_edge = sig_tr - np.einsum("nia,na->ni", DG, dg_edge)
-    s_ed = _sorted(sig_edge, order)
-    ok_edge = (dg_edge >= -tol[:, None] / h13[:, None]).all(axis=1) & (
-        s_ed[:, 0] >= s_ed[:, 2] - tol)
-
-    region = np.full(n, ELASTIC)
-    plastic = f_tr > tol
-    region[plastic & ok_plane] = PLANE
-    on_edge = plastic & ~ok_plane & ok_edge
-    region[on_edge & use_12] = EDGE_12
-    region[on_edge & ~use_12] = EDGE_23
-    region[plastic & ~ok_plane & ~ok_edge] = APEX
-
-    D = mat.elastic_matrix()
-    stress = sig_tr.copy()
-    tangent = np.broadcast_to(D, (n, 3, 3)).copy()
-    p = region == PLANE
-    stress[p] = sig_plane[p]
-    tangent[p] -= np.einsum("ni,nj->nij", Dag13[p], _D_dot(mat, af13[p])) / h13[p, None, None]
-    e = (region == EDGE_12) | (region == EDGE_23)
-    stress[e] = sig_edge[e]
-    if e.any():
-        DF = mat.lam * F[e].sum(axis=1, keepdims=True) + 2 * mat.G * F[e]
-        tangent[e] -= np.einsum("nia,nab,njb->nij", DG[e], np.linalg.inv(A[e]), DF)
-    a = region == APEX
-    stress[a] = mat.apex
-    tangent[a] = mat.apex_stiffness * D
-    # eps_p = eps - D^-1 sigma holds for every region, the apex included
-    eps_p = strain - _compliance_dot(mat, stress)
-    eps_p[region == ELASTIC] = eps_p_old[region == ELASTIC]
-    return stress, tangent, {"eps_p": eps_p, "region": region}
+    f_vals = np.einsum("nia,ni->na", F, tr) - 2 * mat.c * cf
+    dg_edge = np.linalg.solve(A, f_vals[..., None])[..., 0]
+    sig_edge = tr - np.einsum("nia,na->ni", DG, dg_edge)
+    s_ed = _sorted(sig_edge, o)
+    ok_edge = (dg_edge >= -tl[:, None] / h13[off, None]).all(axis=1) & (
+        s_ed[:, 0] >= s_ed[:, 2] - tl)
+    DF = mat.lam * F.sum(axis=1, keepdims=True) + 2 * mat.G * F
+    t_edge = D - np.einsum("nia,nab,njb->nij", DG, np.linalg.inv(A), DF)
+    stress[off] = np.where(ok_edge[:, None], sig_edge, mat.apex)
+    tangent[off] = np.where(ok_edge[:, None, None], t_edge, mat.apex_stiffness * D)
+    region[off] = np.where(ok_edge, np.where(use_12, EDGE_12, EDGE_23), APEX)
+    return stress, tangent, region
 
 
 def _compliance_dot(mat, sigma):

@@ -7,8 +7,8 @@ import math
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
 ZONE_COLOURS = {"passive": "#f4c7c3", "active": "#c6dbef"}
 

@@ -62,7 +62,7 @@ class ElasticBasis:
             k1, k2 = (-a - disc) / 2, (-a + disc) / 2
             # particular solution sigma = (p, q) z: 2p - alpha1 q = -1, p - (1+c) q = d
             det = -2 * (1 + c) + a1
-            p = (-(-1) * (1 + c) + a1 * d) / det
+            p = ((1 + c) + a1 * d) / det
             q = (2 * d + 1) / det
             p1 = q1 = 0.0
         for name, value in dict(k1=k1, k2=k2, p=p, q=q, p1=p1, q1=q1,

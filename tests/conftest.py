@@ -45,7 +45,7 @@ def merged(**tables):
 
 def cli(*args, cwd=None):
     return subprocess.run([sys.executable, "-m", "fem_hopper", *map(str, args)],
-                          capture_output=True, text=True, cwd=cwd)
+                          capture_output=True, text=True, cwd=cwd, check=False)
 
 
 @pytest.fixture

@@ -1,7 +1,6 @@
 """Every validation rule: one line on stderr naming the field, exit status 2."""
 
 import pytest
-
 from conftest import cli, merged, write_case
 
 RULES = [

@@ -5,8 +5,17 @@ import math
 import numpy as np
 import pytest
 
-from fem_hopper.mohr_coulomb import (APEX, EDGE_12, EDGE_23, ELASTIC, PLANE, MohrCoulomb,
-                                     initial_state, return_map, yield_function)
+from fem_hopper.mohr_coulomb import (
+    APEX,
+    EDGE_12,
+    EDGE_23,
+    ELASTIC,
+    PLANE,
+    MohrCoulomb,
+    initial_state,
+    return_map,
+    yield_function,
+)
 
 MATERIALS = [MohrCoulomb(1.0, 0.3, 30.0, 0.0, 0.0, apex_stiffness=0.0),
              MohrCoulomb(1.0, 0.25, 35.0, 10.0, 0.02, apex_stiffness=0.0),
@@ -22,7 +31,7 @@ def trial_strains(n=4000, seed=1):
 def test_every_region_reached_and_on_surface(mat):
     eps = trial_strains()
     st = initial_state(len(eps))
-    sig, D, new = return_map(eps, st, mat)
+    sig, _, new = return_map(eps, st, mat)
     region = new["region"]
     assert set(np.unique(region)) == {ELASTIC, PLANE, EDGE_12, EDGE_23, APEX}
     f = yield_function(sig, mat)
@@ -95,7 +104,7 @@ def test_plastic_strain_along_potential_gradient(mat):
 def test_beyond_apex_returns_to_apex():
     mat = MohrCoulomb(1.0, 0.3, 30.0, 0.0, 0.0)
     eps = -np.abs(trial_strains(200, seed=5)) - 1e-3   # all tension
-    sig, D, new = return_map(eps, initial_state(len(eps)), mat)
+    sig, _, new = return_map(eps, initial_state(len(eps)), mat)
     assert np.all(new["region"] == APEX)
     assert np.max(np.abs(sig)) == 0.0
 

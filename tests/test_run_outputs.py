@@ -9,8 +9,8 @@ import time
 
 import numpy as np
 import pytest
-
 from conftest import cli
+
 from fem_hopper.output import HISTORY_COLUMNS, PROFILE_COLUMNS
 
 SMALL = {"discharge": {"u1_bar_max": 12.0, "steps": 24, "record": [0.5, 5.0]},

@@ -178,7 +178,7 @@ def test_resonant_solution_satisfies_odes():
     a = resonant_alpha1(NU)
     th = SliceTheory(NU, a, 3.0, 10.0, plasticity=False)
     snap = th.snapshot(0.4)
-    za, zb, label, part, ufun = snap.parts[0]
+    za, zb, _label, part, ufun = snap.parts[0]
     assert check_zone_odes(th, part, ufun, za, zb, None) <= 1e-8
 
 
