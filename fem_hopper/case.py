@@ -187,10 +187,6 @@ class Case:
         return self.gamma * self.z1
 
     @property
-    def length_scale(self):
-        return self.z1
-
-    @property
     def displacement_scale(self):
         """gamma*z1^2/E [m]: w_bar = w / displacement_scale."""
         return self.gamma * self.z1 ** 2 / self.E

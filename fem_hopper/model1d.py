@@ -27,7 +27,6 @@ import numpy as np
 from skfem import Basis, BilinearForm, ElementLineP1, ElementLineP2, LinearForm, MeshLine
 
 from .mohr_coulomb import (
-    APEX,
     MohrCoulomb,
     elastic_update,
     equivalent_plastic_strain,
@@ -37,7 +36,7 @@ from .mohr_coulomb import (
 )
 from .state import State, interfaces, stage_of
 
-# Chosen by the integration-order study (verification/INTEGRATION.md): reduced
+# Chosen by the integration-order study (tests/test_model1d.py, README): reduced
 # integration for both, one point for P1 and two for P2; full integration locks
 # the isochoric plastic flow (eps_x^p + eps_z^p = 0) in the passive zones.
 DEFAULT_INTORDER = {1: 1, 2: 3}
@@ -150,9 +149,6 @@ class SliceFE:
                      iterations=iterations, residual=residual,
                      plastic_strain=equivalent_plastic_strain(mat["eps_p"][o]),
                      residuals=tuple(residuals))
-
-    def apex_fraction(self, mat):
-        return float(np.mean(mat["region"] == APEX))
 
 
 def zones(sigma, material):
