@@ -1,8 +1,10 @@
 """The Newton driver: increments, line search, cut-back, landing on recorded loads.
 
 A model answers ``evaluate(w, state, load) -> (R, K, trial_state)``,
-``initial_state()``, ``make_state(...)``, and has ``ndofs``, ``bottom`` (the
-prescribed outlet dofs) and ``free``. The driver walks a list of load targets
+``correction(K, R, dwb) -> dw`` (the Newton correction with the outlet dofs
+moved by dwb; K is whatever the model's evaluate returns), ``initial_state()``,
+``make_state(...)``, and has ``ndofs``, ``bottom`` (the prescribed outlet dofs)
+and ``free``; :func:`sparse_correction` serves models with a sparse K. The driver walks a list of load targets
 (gravity factor, u1_bar), halving an increment that fails up to
 ``max_cutbacks`` times and then continuing with the requested increments.
 
@@ -68,10 +70,7 @@ class Newton:
         dwb = u1 - w[bottom]
         residuals = []
         for it in range(1, self.max_iterations + 1):
-            dw = np.zeros_like(w)
-            dw[bottom] = dwb
-            rhs = -R[free] - K[free][:, bottom] @ dwb
-            dw[free] = spla.spsolve(K[free][:, free].tocsc(), rhs)
+            dw = m.correction(K, R, dwb)
             dwb = 0.0 * dwb
             if not np.all(np.isfinite(dw)):
                 raise _Diverged("non-finite correction")
@@ -112,6 +111,15 @@ class Newton:
             alpha *= 0.5
         _, wt, Rt, Kt, trial = best
         return wt, Rt, Kt, trial
+
+
+def sparse_correction(K, R, free, bottom, dwb):
+    """Newton correction for a scipy.sparse K: free dofs solved, bottom moved by dwb."""
+    dw = np.zeros_like(R)
+    dw[bottom] = dwb
+    rhs = -R[free] - K[free][:, bottom] @ dwb
+    dw[free] = spla.spsolve(K[free][:, free].tocsc(), rhs)
+    return dw
 
 
 class _Diverged(Exception):

@@ -24,6 +24,7 @@ Example
 from __future__ import annotations
 
 import numpy as np
+from scipy.linalg import solve_banded
 from skfem import Basis, BilinearForm, ElementLineP1, ElementLineP2, LinearForm, MeshLine
 
 from .mohr_coulomb import (
@@ -83,7 +84,14 @@ def slice_forms(alpha1):
 
 
 class SliceFE:
-    """The 1D model: mesh, forms and material for one Case (normalised units)."""
+    """The 1D model: mesh, forms and material for one Case (normalised units).
+
+    The dofs are numbered along z (dof 0 is the outlet node), so that the
+    tangent is banded with half-bandwidth ``order``. The skfem forms of
+    :func:`slice_forms` define the discretisation; the hot path evaluates the
+    same integrals with element arrays precomputed from the skfem basis
+    (one einsum each), which a test checks against skfem's own assembly.
+    """
 
     X, Y, Z = 0, 1, 2  # principal components (x, y, z)
 
@@ -97,13 +105,36 @@ class SliceFE:
         self.basis = Basis(mesh, element, quadrature=gauss_line(self.intorder))
         self.zq = np.asarray(self.basis.global_coordinates())[0]       # (nel, nqp)
         self.internal_force, weight, self.tangent_form = slice_forms(self.alpha1)
-        self.weight = weight.assemble(self.basis)
-        self.bottom = self.basis.get_dofs(lambda x: np.isclose(x[0], 1.0)).all()
-        self.free = np.setdiff1d(np.arange(self.basis.N), self.bottom)
+        # skfem dof i sits at position rank[i] along z
+        self.rank = np.argsort(np.argsort(self.basis.doflocs[0], kind="stable"))
+        self.weight = np.empty(self.basis.N)
+        self.weight[self.rank] = weight.assemble(self.basis)
+        self.bottom = np.array([0])
+        self.free = np.arange(1, self.basis.N)
+        self.band = case.order
+        self._element_arrays()
         self.material = MohrCoulomb(E=1.0, nu=case.nu, phi=case.phi, psi=case.psi,
                                     c=case.c_bar, apex_stiffness=case.apex_stiffness)
         self.update = return_map if case.plasticity else elastic_update
         self._order = np.argsort(self.zq.ravel(), kind="stable")
+
+    def _element_arrays(self):
+        """Strain-displacement arrays B (eps_z, eps_x rows) and the test arrays Bt."""
+        b = self.basis
+        phi = np.stack([np.asarray(f[0]) for f in b.basis], axis=-1)          # (e, q, i)
+        dphi = np.stack([np.asarray(f[0].grad[0]) for f in b.basis], axis=-1)
+        z = self.zq[..., None]
+        self.B = np.stack([dphi, phi / z], axis=2)                            # (e, q, 2, i)
+        # test functions carry alpha1 on the x row and the measure z dx
+        zdx = (self.zq * b.dx)[..., None, None]
+        self.Bt = self.B * np.array([1.0, self.alpha1])[:, None] * zdx
+        self._BtT = self.Bt.reshape(len(self.zq), -1, self.Bt.shape[-1]).transpose(0, 2, 1)
+        self.dofs = self.rank[b.element_dofs.T]                               # (e, i)
+        n, u = b.N, self.band
+        rows = self.dofs[:, :, None]
+        cols = self.dofs[:, None, :]
+        self._band_index = ((u + rows - cols) * n + cols).ravel()
+        self._band_shape = (2 * u + 1, n)
 
     @property
     def ndofs(self):
@@ -113,37 +144,67 @@ class SliceFE:
         return initial_state(self.zq.size)
 
     def strains(self, w):
-        wi = self.basis.interpolate(w)
+        """Principal strains (x, y, z) at the quadrature points, and w there."""
+        wl = w[self.dofs]
+        ezx = np.einsum("eqai,ei->eqa", self.B, wl)
         eps = np.zeros(self.zq.shape + (3,))
-        eps[..., self.X] = np.asarray(wi) / self.zq
-        eps[..., self.Z] = wi.grad[0]
-        return eps.reshape(-1, 3), wi
+        eps[..., self.Z] = ezx[..., 0]
+        eps[..., self.X] = ezx[..., 1]
+        return eps.reshape(-1, 3), ezx[..., 1] * self.zq
 
     def evaluate(self, w, state, load):
-        """Residual, tangent and trial material state at w (load: gravity factor)."""
-        eps, _ = self.strains(w)
+        """Residual, banded tangent and trial material state at w (load: gravity factor)."""
+        eps, wq = self.strains(w)
         sig, D, new = self.update(eps, state, self.material)
+        shape = self.zq.shape
+        idx = [self.Z, self.X]
+        s2 = sig[:, idx].reshape(shape + (2,))
+        D2 = D[:, idx][:, :, idx].reshape(shape + (2, 2))
+        n = self.ndofs
+        R = np.bincount(self.dofs.ravel(), np.einsum("eqai,eqa->ei", self.Bt, s2).ravel(),
+                        minlength=n) - load * self.weight
+        # batched matmul: several times faster than a three-operand einsum here
+        ne = shape[0]
+        Ke = self._BtT @ (D2 @ self.B).reshape(ne, -1, self.B.shape[-1])
+        K = np.bincount(self._band_index, Ke.ravel(),
+                        minlength=self._band_shape[0] * n).reshape(self._band_shape)
+        return R, K, dict(new, sigma=sig, w=wq)
+
+    def correction(self, K, R, dwb):
+        """Newton correction with the outlet increment dwb prescribed (banded LU)."""
+        u = self.band
+        rhs = -R[1:]
+        rhs[:u] -= K[u + 1:, 0] * dwb[0]
+        dw = np.empty_like(R)
+        dw[0] = dwb[0]
+        dw[1:] = solve_banded((u, u), K[:, 1:], rhs, check_finite=False)
+        return dw
+
+    def assembled(self, w, state, load):
+        """R and K (sparse, along-z numbering) assembled by skfem itself, for checks."""
+        p = np.argsort(self.rank)  # along-z position -> skfem dof
+        eps, _ = self.strains(w)
+        sig, D, _ = self.update(eps, state, self.material)
         shape = self.zq.shape
         X, Z = self.X, self.Z
         R = self.internal_force.assemble(self.basis, sz=sig[:, Z].reshape(shape),
-                                         sx=sig[:, X].reshape(shape)) - load * self.weight
+                                         sx=sig[:, X].reshape(shape))
         K = self.tangent_form.assemble(
             self.basis, Dzz=D[:, Z, Z].reshape(shape), Dzx=D[:, Z, X].reshape(shape),
             Dxz=D[:, X, Z].reshape(shape), Dxx=D[:, X, X].reshape(shape))
-        return R, K, dict(new, sigma=sig)
+        return R[p] - load * self.weight, K[p][:, p]
 
     def make_state(self, w, mat, step, stage_filling, u1, load, iterations, residual,
                    residuals=()):
         """A State of quadrature-point values sorted along z."""
         o = self._order
         sig = mat["sigma"][o]
-        _, wi = self.strains(w)
         zone = zones(sig, self.material) if self.case.plasticity else \
             np.full(len(o), "elastic")
         z = self.zq.ravel()[o]
         eta, xi = interfaces(z, zone)
         return State(step=step, stage=stage_of(zone, stage_filling), u1_bar=u1,
-                     load_factor=load, z_bar=z, w_bar=np.asarray(wi).ravel()[o],
+                     load_factor=load, z_bar=z, w_bar=mat["w"].ravel()[o],
                      sigma_z_bar=sig[:, self.Z], sigma_x_bar=sig[:, self.X],
                      sigma_y_bar=sig[:, self.Y], zone=zone, eta_bar=eta, xi_bar=xi,
                      iterations=iterations, residual=residual,

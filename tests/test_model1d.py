@@ -101,3 +101,36 @@ def test_apex_regularisation_does_not_change_stresses():
     for a, s in out.items():
         # converged to the residual tolerance 1e-10; the stresses agree to that order
         assert np.max(np.abs(s - ref)) <= 1e-8 * np.max(np.abs(ref)), a
+
+
+@pytest.mark.parametrize("order", [1, 2])
+def test_einsum_assembly_equals_skfem_assembly(order):
+    """The hot-path arrays reproduce skfem's own assembly of the same forms.
+
+    A random displacement and a random old plastic strain put the points in
+    every region of the return map (checked below), so every tangent form
+    enters. Tolerance: both sides sum the same O(1) products in a different
+    order, so they agree to round-off (1e-12).
+    """
+    from fem_hopper.increments import sparse_correction
+    fe = SliceFE(make_case(15.0, 15.0, elements=30, order=order))
+    rng = np.random.default_rng(0)
+    mat = fe.initial_state()
+    mat = {"eps_p": rng.normal(size=mat["eps_p"].shape) * 0.3, "region": mat["region"]}
+    w = rng.normal(size=fe.ndofs) * 0.1 + 1.0
+    R, K, trial = fe.evaluate(w, mat, 1.0)
+    assert set(np.unique(trial["region"])) == {0, 1, 2, 3, 4}
+    R_ref, K_ref = fe.assembled(w, mat, 1.0)
+    u = fe.band
+    dense = np.zeros((fe.ndofs, fe.ndofs))
+    for d in range(-u, u + 1):
+        i = np.arange(max(0, -d), min(fe.ndofs, fe.ndofs - d))
+        dense[i, i + d] = K[u - d, i + d]
+    assert np.abs(R - R_ref).max() <= 1e-12 * np.abs(R_ref).max()
+    assert np.abs(dense - K_ref.toarray()).max() <= 1e-12 * np.abs(dense).max()
+    dw = fe.correction(K, R, np.array([0.3]))
+    dw_ref = sparse_correction(K_ref, R_ref, fe.free, fe.bottom, np.array([0.3]))
+    # two different direct solvers agree to (condition number) x (round-off);
+    # the apex points (tangent 1e-6 D) make this random tangent ill-conditioned
+    cond = np.linalg.cond(dense[1:, 1:])
+    assert np.abs(dw - dw_ref).max() <= 100 * cond * 2.3e-16 * np.abs(dw_ref).max()

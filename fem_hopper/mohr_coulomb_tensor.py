@@ -1,0 +1,103 @@
+"""Mohr-Coulomb return map for full strain tensors (the 2D model's interface).
+
+The principal return of :mod:`fem_hopper.mohr_coulomb` applied in the
+eigenframe of the trial elastic strain, with the consistent tangent completed
+by the eigenvector rotation (spin) terms. Pure and vectorised:
+``(strain, old state, parameters) -> (stress, tangent, new state)``.
+**Compression is positive** for stress and strain.
+
+Example
+-------
+>>> import numpy as np
+>>> from fem_hopper.mohr_coulomb import MohrCoulomb
+>>> from fem_hopper.mohr_coulomb_tensor import return_map_tensor, initial_state_tensor
+>>> mat = MohrCoulomb(E=1.0, nu=0.3, phi=30.0, psi=0.0, c=0.0)
+>>> eps = np.zeros((1, 3, 3)); eps[0, 0, 0] = 1e-3; eps[0, 0, 2] = eps[0, 2, 0] = 2e-4
+>>> sig, C, st = return_map_tensor(eps, initial_state_tensor(1), mat)
+>>> s = np.linalg.eigvalsh(sig[0])
+>>> bool(abs((s[2] - s[0]) - (s[2] + s[0]) * 0.5) < 1e-15)   # on the yield surface
+True
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .mohr_coulomb import return_map
+
+# relative gap below which two trial eigenvalues count as repeated in the spin terms
+REPEATED = 1e-9
+
+
+def initial_state_tensor(n):
+    """Virgin state for n points: zero plastic strain tensor."""
+    return {"eps_p": np.zeros((n, 3, 3)), "region": np.zeros(n, dtype=int)}
+
+
+def _compliance(mat, sigma):
+    tr = np.trace(sigma, axis1=-2, axis2=-1)[..., None, None]
+    return ((1 + mat.nu) * sigma - mat.nu * tr * np.eye(3)) / mat.E
+
+
+def return_map_tensor(strain, state, mat):
+    """Implicit Mohr-Coulomb return for symmetric strain tensors.
+
+    Parameters
+    ----------
+    strain : ndarray (n, 3, 3)
+        Total small-strain tensors, compression positive (plane strain: the
+        out-of-plane row and column zero).
+    state : dict
+        ``eps_p`` (n, 3, 3): plastic strain at the start of the increment.
+    mat : fem_hopper.mohr_coulomb.MohrCoulomb
+
+    Returns
+    -------
+    stress : ndarray (n, 3, 3)
+    tangent : ndarray (n, 3, 3, 3, 3)
+        Consistent tangent d stress_ij / d strain_kl, with both minor symmetries.
+    new_state : dict
+        ``eps_p`` (n, 3, 3) and ``region`` (n,) as in ``return_map``.
+
+    Notes
+    -----
+    1. Trial elastic strain e_tr = eps - eps_p_old; its eigenvalues e_a and
+       eigenvectors n_a (``numpy.linalg.eigh``). Isotropic elasticity makes the
+       trial stress coaxial with it.
+    2. The principal return (``return_map``) gives the principal stresses s_a
+       and their derivatives D_ab = d s_a / d e_b. The returned stress is
+       sigma = sum_a s_a n_a n_a: the return does not rotate the axes.
+    3. The tangent of this isotropic tensor function is
+
+           C = sum_ab D_ab (n_a n_a)(n_b n_b)
+             + sum_(a != b) c_ab (n_a n_b) sym(n_a n_b),
+           c_ab = (s_a - s_b) / (e_a - e_b),
+
+       the second sum being the rotation of the eigenvectors with the strain.
+       For (nearly) repeated trial eigenvalues c_ab takes its limit
+       D_aa - D_ab.
+    4. eps_p_new = eps - C_el^-1 sigma (exact for every region).
+    """
+    strain = np.asarray(strain, dtype=float)
+    e_tr = strain - state["eps_p"]
+    e, V = np.linalg.eigh(e_tr)
+    s, Dp, principal = return_map(e, {"eps_p": np.zeros_like(e)}, mat)
+    stress = np.einsum("nia,na,nja->nij", V, s, V)
+    de = e[:, :, None] - e[:, None, :]
+    ds = s[:, :, None] - s[:, None, :]
+    diag = np.einsum("naa->na", Dp)
+    limit = diag[:, :, None] - Dp
+    gap = np.abs(de) <= REPEATED * (np.abs(e).max(axis=1)[:, None, None] + 1e-300)
+    coef = np.where(gap, limit, ds / np.where(gap, 1.0, de))
+    idx = np.arange(3)
+    coef[:, idx, idx] = 0.0
+    # the principal term, then the spin term of each pair (a, b), a != b
+    C = np.einsum("nia,nja,nab,nkb,nlb->nijkl", V, V, Dp, V, V)
+    nanb = np.einsum("nia,njb->nijab", V, V)
+    sym = 0.5 * (nanb + nanb.transpose(0, 2, 1, 3, 4))
+    C += np.einsum("nab,nijab,nklab->nijkl", coef, nanb, sym)
+    C = 0.5 * (C + C.transpose(0, 2, 1, 3, 4))
+    eps_p = strain - _compliance(mat, stress)
+    elastic = principal["region"] == 0
+    eps_p[elastic] = state["eps_p"][elastic]
+    return stress, C, {"eps_p": eps_p, "region": principal["region"]}
