@@ -98,6 +98,9 @@ SCHEMA = {
         "grading": ("number", 0.0, (lambda v: 0 <= v < 1, "outside [0, 1)"),
                     "1D: mesh refinement towards both ends, 0 = uniform"),
         "plasticity": ("boolean", True, None, "false: linear elastic (yield disabled)"),
+        "deformation_theory": ("boolean", False, None,
+                               ("theory: the paper's deformation-theory displacements "
+                                "in the plastic zones (psi = 0) instead of the flow rule")),
         "mesh": ("string", "", None, "2D: path of a gmsh mesh, relative to the case file"),
     },
     "solver": {
@@ -142,6 +145,7 @@ class Case:
     intorder: int = 0
     grading: float = 0.0
     plasticity: bool = True
+    deformation_theory: bool = False
     mesh: str = ""
     max_iterations: int = 25
     tolerance: float = 1e-10
@@ -261,7 +265,8 @@ def _typed(source, where, value, tname):
           "boolean": lambda v: isinstance(v, bool),
           "list": lambda v: isinstance(v, list)}[tname](value)
     if not ok:
-        _fail(source, f"{where} = {value!r} is not a {tname}")
+        article = "an" if tname[0] in "aeiou" else "a"
+        _fail(source, f"{where} = {value!r} is not {article} {tname}")
 
 
 def _read_table(source, data, name, schema):
@@ -328,7 +333,8 @@ def case_from_dict(data, source="<dict>", base_dir=None):
         discharge_steps=d["steps"], record=tuple(sorted(float(r) for r in d["record"])),
         kind=mo["kind"], elements=mo["elements"], order=mo["order"],
         intorder=mo["intorder"], grading=float(mo["grading"]),
-        plasticity=mo["plasticity"], mesh=mesh,
+        plasticity=mo["plasticity"], deformation_theory=mo["deformation_theory"],
+        mesh=mesh,
         max_iterations=s["max_iterations"], tolerance=float(s["tolerance"]),
         max_cutbacks=s["max_cutbacks"], apex_stiffness=float(s["apex_stiffness"]),
         source=source, raw=data)
@@ -349,6 +355,9 @@ def _cross_checks(source, h, m, d, mo, base_dir):
         _fail(source, f"[model] kind = {mo['kind']!r} is not one of {', '.join(MODEL_KINDS)}")
     if mo["order"] not in (1, 2):
         _fail(source, f"[model] order = {mo['order']!r} is not one of 1, 2")
+    if mo["deformation_theory"] and m["psi"] != 0:
+        _fail(source, f"[model] deformation_theory = true needs [material] psi = 0 (the "
+                      f"paper's deformation theory has no dilatancy), got psi = {m['psi']!r}")
     if mo["mesh"]:
         path = Path(mo["mesh"])
         if base_dir is not None and not path.is_absolute():

@@ -24,7 +24,7 @@ import numpy as np
 
 HISTORY_COLUMNS = ("step", "stage", "u1", "u1_bar", "load_factor", "iterations", "residual",
                    "eta_bar", "xi_bar", "sigma_n_max_bar", "z_bar_at_sigma_n_max",
-                   "sigma_z_bottom_bar")
+                   "sigma_n_xi_bar", "sigma_z_bottom_bar")
 PROFILE_COLUMNS = ("step", "u1_bar", "z", "z_bar", "w", "w_bar", "sigma_z", "sigma_x",
                    "sigma_y", "sigma_n", "tau_w", "sigma_z_bar", "sigma_x_bar", "sigma_y_bar",
                    "sigma_n_bar", "tau_w_bar", "zone")
@@ -73,13 +73,16 @@ def wall_values(case, state):
 def history_row(case, state):
     sn = case.wall_factor * state.sigma_x_bar
     i = int(np.argmax(sn))
+    xi = state.xi_bar
+    # the wall pressure at the moving interface (stage 2 only)
+    sn_xi = float(np.interp(xi, state.z_bar, sn)) if np.isfinite(xi) else float("nan")
     return {
         "step": state.step, "stage": state.stage,
         "u1": state.u1_bar * case.displacement_scale, "u1_bar": state.u1_bar,
         "load_factor": state.load_factor, "iterations": state.iterations,
         "residual": state.residual, "eta_bar": state.eta_bar, "xi_bar": state.xi_bar,
         "sigma_n_max_bar": float(sn[i]), "z_bar_at_sigma_n_max": float(state.z_bar[i]),
-        "sigma_z_bottom_bar": float(state.sigma_z_bar[0]),
+        "sigma_n_xi_bar": sn_xi, "sigma_z_bottom_bar": float(state.sigma_z_bar[0]),
     }
 
 
@@ -99,10 +102,12 @@ class RunWriter:
         self.recorded_states = []
         self.rows = []
         self.newton = {"increments": 0, "iterations": 0, "max_iterations": 0, "cutbacks": 0}
-        self._hist = open(self.out / "history.csv", "w", newline="")
+        # streams kept open for the whole run (rows are flushed as they come), closed
+        # in finish(): a context manager cannot span the run
+        self._hist = open(self.out / "history.csv", "w", newline="")  # noqa: SIM115
         self._hist_csv = csv.writer(self._hist)
         self._hist_csv.writerow(HISTORY_COLUMNS)
-        self._prof = open(self.out / "profiles.csv", "w", newline="")
+        self._prof = open(self.out / "profiles.csv", "w", newline="")  # noqa: SIM115
         self._prof_csv = csv.writer(self._prof)
         self._prof_csv.writerow(PROFILE_COLUMNS)
         (self.out / "fields").mkdir(exist_ok=True)

@@ -65,8 +65,8 @@ class ElasticBasis:
             p = ((1 + c) + a1 * d) / det
             q = (2 * d + 1) / det
             p1 = q1 = 0.0
-        for name, value in dict(k1=k1, k2=k2, p=p, q=q, p1=p1, q1=q1,
-                                r1=(k1 + 1) / a1, r2=(k2 + 1) / a1).items():
+        for name, value in {"k1": k1, "k2": k2, "p": p, "q": q, "p1": p1, "q1": q1,
+                                "r1": (k1 + 1) / a1, "r2": (k2 + 1) / a1}.items():
             object.__setattr__(self, name, value)
 
     def modes(self, z):

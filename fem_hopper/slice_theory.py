@@ -31,6 +31,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from .errors import TheoryInvalidError
+from .slice_deformation import DeformationZone
 from .slice_elastic import ElasticBasis, elastic_solution, zone_matching
 from .slice_plastic import PlasticZone, top_passive_zone
 
@@ -83,13 +84,21 @@ class SliceTheory:
         Dilatancy angle [deg] of the plastic potential (0: isochoric flow).
     plasticity : bool
         False gives the pure elastic closed form.
+    deformation : bool
+        Plastic-zone displacements from the paper's deformation theory
+        (:mod:`fem_hopper.slice_deformation`, psi = 0 only) instead of the flow
+        rule. The stresses are the same; w, sigma_y and u1(xi) differ.
     """
 
-    def __init__(self, nu, alpha1, k, N, psi=0.0, plasticity=True):
+    def __init__(self, nu, alpha1, k, N, psi=0.0, plasticity=True, deformation=False):
         self.nu, self.alpha1, self.k, self.N = nu, alpha1, k, N
         s = math.sin(math.radians(psi))
         self.M = (1 + s) / (1 - s)
         self.plasticity = plasticity
+        if deformation and psi != 0:
+            raise TheoryInvalidError(
+                f"deformation theory needs psi = 0 (it has no dilatancy), got psi = {psi:g}")
+        self.deformation = deformation
         self.basis = ElasticBasis(nu, alpha1)
         self.top = top_passive_zone(alpha1, k, N, nu, self.M)
         if plasticity and nu * (1 + k) < 1:
@@ -100,7 +109,15 @@ class SliceTheory:
 
     @classmethod
     def from_case(cls, case):
-        return cls(case.nu, case.alpha1, case.k, case.N, case.psi, case.plasticity)
+        return cls(case.nu, case.alpha1, case.k, case.N, case.psi, case.plasticity,
+                   case.deformation_theory)
+
+    def _plastic(self, zone, z0, u0, z_end):
+        """(part, u) of a plastic zone anchored at w(z0) = u0, wanted up to z_end."""
+        if self.deformation:
+            part = DeformationZone(zone, z0, u0, z_end)
+            return part, part.u
+        return zone, lambda z: zone.u_from(z0, u0, z)
 
     # -- elastic zone below P' -------------------------------------------------
     def elastic_below(self, eta):
@@ -173,8 +190,10 @@ class SliceTheory:
         """Outlet displacement when P'' reaches xi (integrating down from xi)."""
         eta = self.eta_of_xi(xi) if eta is None else eta
         e = self.elastic_below(eta)
-        bottom = self._bottom_zone(xi, e)
-        return float(bottom.u_from(xi, float(e.u(xi)), 1.0))
+        bottom, ue = self._bottom_zone(xi, e), float(e.u(xi))
+        if self.deformation:
+            return DeformationZone(bottom, xi, ue, 1.0, dense=False).u_end
+        return float(bottom.u_from(xi, ue, 1.0))
 
     @cached_property
     def stage2_table(self):
@@ -188,7 +207,16 @@ class SliceTheory:
     def xi_of_u1(self, u1):
         xi, _, u = self.stage2_table
         i = int(np.clip(np.searchsorted(u, u1), 1, len(u) - 1))
-        return brentq(lambda x: self.u1_of_xi(x) - u1, xi[i - 1], xi[i], xtol=_XTOL)
+        lo, hi = xi[i - 1], xi[i]
+        if self.deformation:
+            # each u1(xi) is an ODE solve: narrow the table bracket around the
+            # log-linear guess first (u1 grows like a power of xi)
+            t = math.log(u1 / u[i - 1]) / math.log(u[i] / u[i - 1])
+            guess, d = lo + t * (hi - lo), 0.02 * (hi - lo)
+            a, b = max(lo, guess - d), min(hi, guess + d)
+            if (self.u1_of_xi(a) - u1) * (self.u1_of_xi(b) - u1) < 0:
+                lo, hi = a, b
+        return brentq(lambda x: self.u1_of_xi(x) - u1, lo, hi, xtol=_XTOL)
 
     # -- states ----------------------------------------------------------------
     def snapshot(self, u1):
@@ -207,23 +235,23 @@ class SliceTheory:
     def _two_zone(self, u1):
         eta = self.eta_of_u1_stage1(u1) if u1 > 0 else self.eta_filling
         e = self.elastic_below(eta)
-        ue = float(e.u(eta))
+        top, u_top = self._plastic(self.top, eta, float(e.u(eta)), self.N)
         return Snapshot(u1, "filling" if u1 == 0 else "discharge-1", (
             (1.0, eta, "elastic", e, e.u),
-            (eta, self.N, "passive", self.top, lambda z: self.top.u_from(eta, ue, z))),
+            (eta, self.N, "passive", top, u_top)),
             eta=eta)
 
     def _three_zone(self, xi, eta, u1):
         e = self.elastic_below(eta)
-        bottom = self._bottom_zone(xi, e)
-        uxi, ueta = float(e.u(xi)), float(e.u(eta))
+        bottom, u_bottom = self._plastic(self._bottom_zone(xi, e), xi, float(e.u(xi)), 1.0)
+        top, u_top = self._plastic(self.top, eta, float(e.u(eta)), self.N)
         return Snapshot(u1, "discharge-2", (
-            (1.0, xi, "passive", bottom, lambda z: bottom.u_from(xi, uxi, z)),
+            (1.0, xi, "passive", bottom, u_bottom),
             (xi, eta, "elastic", e, e.u),
-            (eta, self.N, "passive", self.top, lambda z: self.top.u_from(eta, ueta, z))),
+            (eta, self.N, "passive", top, u_top)),
             eta=eta, xi=xi)
 
     def _fully_passive(self, u1):
-        return Snapshot(u1, "discharge-3", (
-            (1.0, self.N, "passive", self.top, lambda z: self.top.u_from(1.0, u1, z)),))
+        top, u_top = self._plastic(self.top, 1.0, u1, self.N)
+        return Snapshot(u1, "discharge-3", ((1.0, self.N, "passive", top, u_top),))
 

@@ -34,7 +34,9 @@ RULES = [
     ({"material": {"gama": 1.0}}, "[material] unknown key 'gama'"),
     ({"materials": {"E": 1.0}}, "unknown table [materials]"),
     ({"material": {"E": "big"}}, "[material] E = 'big' is not a number"),
-    ({"filling": {"steps": 2.5}}, "[filling] steps = 2.5 is not a integer"),
+    ({"filling": {"steps": 2.5}}, "[filling] steps = 2.5 is not an integer"),
+    ({"model": {"deformation_theory": True}, "material": {"psi": 5.0}},
+     "[model] deformation_theory = true needs [material] psi = 0"),
 ]
 
 

@@ -106,12 +106,12 @@ def test_yield_function_inside_elastic_on_plastic(theta_w, N):
 
 # SLICE_THEORY.md section 10 (independent zone solver and FE)
 REFERENCE = {
-    (15.0, 15.0): dict(eta_f=14.475021, sz1=1.189598, u1s=0.680155, eta2=14.473955,
-                       xi_end=12.543, u1_end=263.8),
-    (30.0, 15.0): dict(eta_f=14.385663, sz1=1.888939, u1s=1.142001, eta2=14.383523,
-                       xi_end=12.227, u1_end=298.0),
-    (15.0, 5.0): dict(eta_f=4.829201, sz1=0.971190, u1s=0.556100),
-    (30.0, 5.0): dict(eta_f=4.802000, sz1=1.329410, u1s=0.806328),
+    (15.0, 15.0): {"eta_f": 14.475021, "sz1": 1.189598, "u1s": 0.680155, "eta2": 14.473955,
+                       "xi_end": 12.543, "u1_end": 263.8},
+    (30.0, 15.0): {"eta_f": 14.385663, "sz1": 1.888939, "u1s": 1.142001, "eta2": 14.383523,
+                       "xi_end": 12.227, "u1_end": 298.0},
+    (15.0, 5.0): {"eta_f": 4.829201, "sz1": 0.971190, "u1s": 0.556100},
+    (30.0, 5.0): {"eta_f": 4.802000, "sz1": 1.329410, "u1s": 0.806328},
 }
 
 
@@ -192,3 +192,54 @@ def test_invalid_theory_is_refused():
     # nu (1 + k) < 1
     with pytest.raises(TheoryInvalidError, match="intermediate"):
         SliceTheory(0.2, 3.0, 3.0, 5.0)
+
+
+PAPER_SETS = [(t, n) for t in (15.0, 30.0) for n in (5.0, 10.0, 15.0)]
+
+
+@pytest.mark.parametrize("theta_w,N", PAPER_SETS)
+def test_the_papers_qualitative_conclusions(theta_w, N):
+    """What the paper concludes from its figures, asserted on the data behind ours.
+
+    1. Elastic filling: the wall pressure peaks in the middle part of the hopper.
+    2. Elastic filling: active (sigma_x < sigma_z) below, passive above; at the
+       outlet w = 0, so sigma_x/sigma_z = nu/(1 - nu) exactly.
+    3. The elastic filling solution violates the yield condition near the free
+       surface (and only there): which is why P' exists.
+    4. Discharge: the outlet passive zone P'' grows (xi increases with u1) and,
+       once the interface pressure has overtaken the filling peak left in the
+       elastic zone, the wall pressure peaks at the moving interface xi; the
+       discharge's peak wall pressure sits at xi. (Early in stage 2 the peak is
+       still the filling one, and just before P'' meets P' it moves into P'':
+       measured, xi at the max holds from 7-33 % to 90-92 % of stage 2 in these
+       cases, so 40-85 % is asserted.)
+    """
+    from fem_hopper.mohr_coulomb import MohrCoulomb, yield_function
+    a = alpha1(theta_w)
+    el = SliceTheory(NU, a, 3.0, N, plasticity=False)
+    z = np.linspace(1.0, N, 2001)
+    p = el.snapshot(0.0).evaluate(z)
+    z_peak = z[np.argmax(p["sigma_x"])]
+    assert 1 + 0.25 * (N - 1) < z_peak < 1 + 0.75 * (N - 1)
+    ratio = p["sigma_x"][:-1] / p["sigma_z"][:-1]
+    assert ratio[0] == pytest.approx(NU / (1 - NU), rel=1e-12)
+    switch = z[np.flatnonzero(ratio > 1)[0]]
+    assert np.all(ratio[z[:-1] < switch] < 1) and np.all(ratio[z[:-1] >= switch] > 1)
+    f = yield_function(np.stack([p["sigma_x"], p["sigma_y"], p["sigma_z"]], -1),
+                       MohrCoulomb(1.0, NU, 30.0, 0.0))
+    violated = z[f > 1e-12 * np.abs(p["sigma_x"]).max()]
+    assert violated.size > 0 and violated.min() > 1 + 0.9 * (N - 1)
+    assert np.all(f[z < violated.min()] <= 0)
+    # the elasto-plastic filling puts P' where the elastic solution fails
+    th = SliceTheory(NU, a, 3.0, N)
+    assert th.eta_filling > 1 + 0.9 * (N - 1)
+    xis = 1 + (th.xi_fully_passive - 1) * np.linspace(0.4, 0.85, 6)
+    u1s = [th.u1_of_xi(x) for x in xis]
+    assert np.all(np.diff(u1s) > 0)
+    for x, u in zip(xis, u1s):
+        snap = th.snapshot(u)
+        assert snap.xi == pytest.approx(x, rel=1e-9)
+        zz = snap.points(4001)
+        sx = snap.evaluate(zz)["sigma_x"]
+        # the grid spacing bounds how close the sampled peak can sit to xi
+        assert abs(zz[np.argmax(sx)] - x) <= (N - 1) / 4000 + 1e-12
