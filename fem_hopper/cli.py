@@ -1,4 +1,4 @@
-"""Command line: ``fem-hopper check | run``.
+"""Command line: ``fem-hopper check | run | verify``.
 
 Bad input is one line on stderr, ``error: ...``, exit status 2, no traceback,
 and nothing already written is touched. A run that fails or is interrupted
@@ -127,6 +127,36 @@ def cmd_run(args):
     return code
 
 
+def cmd_verify(args):
+    from .output import prepare_out_dir
+    from .verify.rows import load_thresholds
+    from .verify.suite import CHECKS, VERIFICATION_DIR, run_suite
+    vdir = Path(args.verification_dir) if args.verification_dir else VERIFICATION_DIR
+    if not (vdir / "thresholds.toml").is_file():
+        return _err(f"--verification-dir {vdir} has no thresholds.toml (expected the "
+                    "project's verification/ folder)")
+    load_thresholds(vdir / "thresholds.toml")  # a bad file stops here, before any output
+    checks = CHECKS
+    if args.only:
+        checks = tuple(c.strip() for c in args.only.split(","))
+        bad = [c for c in checks if c not in CHECKS]
+        if bad:
+            return _err(f"--only {bad[0]!r} is not one of {', '.join(CHECKS)}")
+    problem = prepare_out_dir(args.out, args.force,
+                              own=("report.md", "verification.json", "figures", "paper_runs"))
+    if problem:
+        return _err(problem)
+    passed, meta, failed = run_suite(args.out, quick=args.quick, verification_dir=vdir,
+                                     checks=checks, quiet=args.quiet)
+    verdict = "passed" if passed else "FAILED"
+    print(f"verify ({'quick' if args.quick else 'full'}): {meta['passed_rows']}/"
+          f"{meta['total_rows']} rows pass, {verdict}, {meta['elapsed']:.1f} s; report in "
+          f"{Path(args.out) / 'report.md'}", file=sys.stderr)
+    for f in failed:
+        print(f"  failed: {f}", file=sys.stderr)
+    return 0 if passed else 1
+
+
 def build_parser():
     p = argparse.ArgumentParser(prog="fem-hopper", description=(
         "Wall pressure of a granular solid in a plane wedge hopper during filling and "
@@ -142,6 +172,17 @@ def build_parser():
     r.add_argument("--force", action="store_true", help="overwrite a non-empty --out")
     r.add_argument("--quiet", action="store_true", help="no progress on stderr")
     r.set_defaults(func=cmd_run)
+    v = sub.add_parser("verify", help="run the verification suite and write its report")
+    v.add_argument("--out", required=True, help="report folder (refused if not empty)")
+    v.add_argument("--quick", action="store_true",
+                   help="two paper cases instead of six (the CI subset)")
+    v.add_argument("--only", help="comma-separated subset of: constitutive, elastic, "
+                   "plastic, newton, dilatancy, paper")
+    v.add_argument("--verification-dir", help="folder with thresholds.toml and cases/ "
+                   "(default: the project's verification/)")
+    v.add_argument("--force", action="store_true", help="overwrite a non-empty --out")
+    v.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    v.set_defaults(func=cmd_verify)
     return p
 
 

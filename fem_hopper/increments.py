@@ -145,8 +145,13 @@ def _secant(w, last, dload, du1):
     return None
 
 
-def run_increments(model, targets, tol=1e-10, max_iterations=25, max_cutbacks=10):
+def run_increments(model, targets, tol=1e-10, max_iterations=25, max_cutbacks=10,
+                   predictor="secant"):
     """Yield (State, recorded, cutbacks) for every converged increment.
+
+    ``predictor`` is "secant" (extrapolate the last increment, the default) or
+    "tangent" (the outlet increment pushed through the tangent: plain Newton,
+    used by the verification to show its quadratic convergence).
 
     Raises
     ------
@@ -169,7 +174,8 @@ def run_increments(model, targets, tol=1e-10, max_iterations=25, max_cutbacks=10
                 l0 + frac * (target.load - l0), u0 + frac * (target.u1 - u0))
             try:
                 w_new, trial, its, res, seq = newton.solve(
-                    w, state, nl, nu, predictor=_secant(w, last, nl - load, nu - u1))
+                    w, state, nl, nu, predictor=None if predictor == "tangent" else
+                    _secant(w, last, nl - load, nu - u1))
             except _Diverged as exc:
                 cuts += 1
                 ds *= 0.5

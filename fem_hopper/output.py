@@ -32,8 +32,9 @@ ZONE_CODES = {"elastic": 0, "passive": 1, "active": 2}
 OWN_OUTPUTS = ("summary.json", "history.csv", "profiles.csv", "fields.pvd", "fields")
 
 
-def prepare_out_dir(out, force):
-    """Create ``out``; refuse a non-empty one unless ``force`` (then clear our files).
+def prepare_out_dir(out, force, own=None):
+    """Create ``out``; refuse a non-empty one unless ``force`` (then clear our files:
+    ``own``, by default a run's outputs, and every PNG at the top level).
 
     Returns an error message, or None when the folder is ready.
     """
@@ -43,7 +44,7 @@ def prepare_out_dir(out, force):
     if out.is_dir() and any(out.iterdir()):
         if not force:
             return f"--out {out} is not empty (use --force to overwrite)"
-        for name in OWN_OUTPUTS:
+        for name in OWN_OUTPUTS if own is None else own:
             p = out / name
             if p.is_dir():
                 shutil.rmtree(p)

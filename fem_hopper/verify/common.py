@@ -1,0 +1,54 @@
+"""Helpers shared by the 1D checks: the paper cases, FE runs, profile errors."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..case import load_case, with_overrides
+from ..increments import loading_programme, run_increments
+from ..model1d import SliceFE
+from ..slice_theory import SliceTheory
+
+PAPER_CASES = [f"seed_t{t}_N{n}" for t in (15, 30) for n in (5, 10, 15)]
+QUICK_CASES = ["seed_t15_N15", "seed_t30_N5"]
+
+
+def paper_case(cases_dir, name, **changes):
+    return with_overrides(load_case(Path(cases_dir) / f"{name}.toml"), **changes)
+
+
+def fe_run(case, model=None):
+    """All converged increments of the 1D model: list of (State, recorded)."""
+    model = SliceFE(case) if model is None else model
+    return [(s, rec) for s, rec, _ in run_increments(
+        model, loading_programme(case), case.tolerance, case.max_iterations,
+        case.max_cutbacks)]
+
+
+def recorded(run):
+    return [s for s, rec in run if rec]
+
+
+def profile_errors(case, state, theory=None):
+    """Max errors of sigma_z, sigma_x, sigma_n, w against the theory, relative to max|theory|."""
+    th = SliceTheory.from_case(case) if theory is None else theory
+    ref = th.snapshot(state.u1_bar).evaluate(state.z_bar)
+    out = {}
+    for name, fe, r in (("sigma_z", state.sigma_z_bar, ref["sigma_z"]),
+                        ("sigma_x", state.sigma_x_bar, ref["sigma_x"]),
+                        ("w", state.w_bar, ref["u"])):
+        out[name] = float(np.abs(fe - r).max() / np.abs(r).max())
+    # sigma_n = wall_factor * sigma_x: the same relative error, reported by its name
+    out["sigma_n"] = out["sigma_x"]
+    return out, ref
+
+
+def observed_order(h, err):
+    """Least-squares slope of log(err) against log(h)."""
+    h, err = np.asarray(h, float), np.asarray(err, float)
+    ok = err > 0
+    if ok.sum() < 2:
+        return float("nan")
+    return float(np.polyfit(np.log(h[ok]), np.log(err[ok]), 1)[0])

@@ -1,0 +1,96 @@
+"""``fem-hopper verify``: run the checks, write report.md, verification.json, figures.
+
+Example
+-------
+>>> from fem_hopper.verify.suite import CHECKS
+>>> CHECKS
+('constitutive', 'elastic', 'plastic', 'newton', 'dilatancy', 'paper')
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+from ..theory_model import key_results
+from . import figures
+from .common import PAPER_CASES, QUICK_CASES, paper_case
+from .constitutive import check_constitutive
+from .dilatancy import check_dilatancy
+from .elastic1d import check_elastic
+from .newton import check_newton
+from .paper import check_paper
+from .plastic1d import check_plastic
+from .report import write_json, write_report
+from .rows import load_thresholds
+
+CHECKS = ("constitutive", "elastic", "plastic", "newton", "dilatancy", "paper")
+VERIFICATION_DIR = Path(__file__).resolve().parents[2] / "verification"
+
+
+def _say(quiet, msg):
+    if not quiet:
+        print(msg, file=sys.stderr, flush=True)
+
+
+def run_suite(out, quick=False, verification_dir=VERIFICATION_DIR, checks=CHECKS,
+              quiet=False):
+    """Run the selected checks; write the report into ``out``. Returns (passed, meta)."""
+    t0 = time.perf_counter()
+    out = Path(out)
+    fig_dir = out / "figures"
+    fig_dir.mkdir(parents=True, exist_ok=True)
+    thresholds = load_thresholds(Path(verification_dir) / "thresholds.toml")
+    cases_dir = Path(verification_dir) / "cases"
+    cases = QUICK_CASES if quick else PAPER_CASES
+    done = []
+    if "constitutive" in checks:
+        _say(quiet, "verify: 1 constitutive law")
+        done.append(check_constitutive(thresholds))
+    if "elastic" in checks:
+        _say(quiet, "verify: 2 elastic 1D FE")
+        rec, curves = check_elastic(thresholds, cases_dir, cases)
+        figures.elastic_convergence(curves, fig_dir / "elastic_convergence.png")
+        rec.figures.append("elastic_convergence.png")
+        done.append(rec)
+    runs = {}
+    if "plastic" in checks or "newton" in checks:
+        _say(quiet, "verify: 3 elasto-plastic 1D FE")
+        plots = []
+
+        def draw(name, case, th, meshes):
+            kr = key_results(paper_case(cases_dir, name))
+            figures.plastic_convergence(name, meshes, th, kr, fig_dir / f"convergence_{name}.png")
+            figures.sigma_n_profiles(name, case, th, meshes[-1], fig_dir / f"sigma_n_{name}.png")
+            plots.extend([f"convergence_{name}.png", f"sigma_n_{name}.png"])
+
+        rec, runs = check_plastic(thresholds, cases_dir, cases, draw)
+        rec.figures.extend(plots)
+        if "plastic" in checks:
+            done.append(rec)
+    if "newton" in checks:
+        _say(quiet, "verify: 4 Newton")
+        rec, seqs = check_newton(thresholds, cases_dir, runs)
+        figures.newton_sequences(seqs, fig_dir / "newton.png")
+        rec.figures.append("newton.png")
+        done.append(rec)
+    if "dilatancy" in checks:
+        _say(quiet, "verify: 5 dilatancy")
+        done.append(check_dilatancy(thresholds, cases_dir, cases[:1] if quick else cases[::3]))
+    if "paper" in checks:
+        _say(quiet, "verify: 6 the paper's numbers (through the command line)")
+        done.append(check_paper(thresholds, cases_dir, out / "paper_runs"))
+    rows = [r for rec in done for r in rec.rows]
+    meta = {"quick": quick, "checks": list(checks), "cases": list(cases),
+            "passed": all(r.passed for r in rows), "total_rows": len(rows),
+            "passed_rows": sum(r.passed for r in rows),
+            "elapsed": time.perf_counter() - t0,
+            "machine": f"{platform.machine()}, {os.cpu_count()} cores, "
+                       f"Python {platform.python_version()}"}
+    write_report(out, done, meta)
+    write_json(out, done, meta)
+    failed = [f"{r.check} / {r.case} / {r.quantity}" for r in rows if not r.passed]
+    return meta["passed"], meta, failed
