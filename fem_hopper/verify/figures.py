@@ -11,6 +11,16 @@ import numpy as np
 from .common import observed_order
 
 
+def _convergence_axes(fig, axes, path, fontsize):
+    for ax in axes:
+        ax.set_xlabel("element size h (z_bar units)")
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=fontsize)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
 def _loglog(ax, hs, errs, label):
     slope = observed_order(hs, errs)
     ax.loglog(hs, errs, "o-", ms=4, label=f"{label} (slope {slope:.2f})")
@@ -25,14 +35,9 @@ def elastic_convergence(curves, path):
                 continue
             _loglog(b if q == "w" else a, hs, e, f"{name} {q}")
     for ax, title in ((a, "stresses"), (b, "w")):
-        ax.set_xlabel("element size h (z_bar units)")
         ax.set_ylabel("max relative error")
         ax.set_title(f"elastic 1D FE, discharge u1_bar = 1.5: {title}")
-        ax.grid(alpha=0.3, which="both")
-        ax.legend(fontsize=6)
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    _convergence_axes(fig, (a, b), path, 6)
 
 
 def plastic_convergence(name, meshes, th, kr, path):
@@ -46,13 +51,7 @@ def plastic_convergence(name, meshes, th, kr, path):
         _loglog(b, hs, [abs(getattr(m, attr) - ref) / ref for m in meshes], label)
     a.set_title(f"{name}: max rel. error of sigma_n(z)")
     b.set_title(f"{name}: key quantities, rel. error")
-    for ax in (a, b):
-        ax.set_xlabel("element size h (z_bar units)")
-        ax.grid(alpha=0.3, which="both")
-        ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    _convergence_axes(fig, (a, b), path, 7)
 
 
 def sigma_n_profiles(name, case, th, mesh, path):

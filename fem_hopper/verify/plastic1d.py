@@ -161,7 +161,7 @@ def check_plastic(thresholds, cases_dir, cases, figures):
             continue
         runs[name] = (case, th, meshes)
         _rows(rec, name, th, kr, meshes)
-        figures(name, case, th, meshes)
+        figures(name, case, th, kr, meshes)
     return rec, runs
 
 

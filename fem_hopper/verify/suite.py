@@ -15,9 +15,8 @@ import sys
 import time
 from pathlib import Path
 
-from ..theory_model import key_results
 from . import figures
-from .common import PAPER_CASES, QUICK_CASES, paper_case
+from .common import PAPER_CASES, QUICK_CASES
 from .constitutive import check_constitutive
 from .dilatancy import check_dilatancy
 from .elastic1d import check_elastic
@@ -61,8 +60,7 @@ def run_suite(out, quick=False, verification_dir=VERIFICATION_DIR, checks=CHECKS
         _say(quiet, "verify: 3 elasto-plastic 1D FE")
         plots = []
 
-        def draw(name, case, th, meshes):
-            kr = key_results(paper_case(cases_dir, name))
+        def draw(name, case, th, kr, meshes):
             figures.plastic_convergence(name, meshes, th, kr, fig_dir / f"convergence_{name}.png")
             figures.sigma_n_profiles(name, case, th, meshes[-1], fig_dir / f"sigma_n_{name}.png")
             plots.extend([f"convergence_{name}.png", f"sigma_n_{name}.png"])
