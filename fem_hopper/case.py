@@ -68,6 +68,9 @@ SCHEMA = {
                           "wall friction angle mu [deg]"),
         "z1": ("number", REQUIRED, _positive(), "apex-to-outlet distance [m]"),
         "z2": ("number", REQUIRED, _positive(), "apex-to-free-surface distance [m], > z1"),
+        "surcharge": ("number", 0.0, _nonneg(),
+                      ("vertical stress on the top surface [Pa] (EN 1991-4 p_vft); "
+                       "the slice theory and the 1D model need 0")),
     },
     "material": {
         "E": ("number", REQUIRED, _positive(), "Young's modulus [Pa]"),
@@ -135,6 +138,7 @@ class Case:
     psi: float
     c: float
     gamma: float
+    surcharge: float = 0.0
     filling_steps: int = 5
     u1_bar_max: float = DEFAULT_U1_BAR_MAX
     discharge_steps: int = 200
@@ -253,7 +257,16 @@ class Case:
             "u1_bar_max": self.u1_bar_max,
             "theory_valid": ok,
             "theory_invalid_reason": reason,
+            "en1991_4": self.en_loads(),
         }
+
+    def en_loads(self):
+        """EN 1991-4 coefficients as a dict, or {"error": why} where they do not exist."""
+        from .en1991 import en_loads
+        try:
+            return en_loads(self.theta_w, self.wall_friction, self.phi).as_dict()
+        except ValueError as exc:
+            return {"error": str(exc)}
 
 
 def _fail(source, msg):
@@ -327,6 +340,7 @@ def case_from_dict(data, source="<dict>", base_dir=None):
     return Case(
         title=top["title"], theta_w=float(h["theta_w"]),
         wall_friction=float(h["wall_friction"]), z1=float(h["z1"]), z2=float(h["z2"]),
+        surcharge=float(h["surcharge"]),
         E=float(m["E"]), nu=float(m["nu"]), phi=float(m["phi"]), psi=float(m["psi"]),
         c=float(m["c"]), gamma=float(m["gamma"]),
         filling_steps=t["filling"]["steps"], u1_bar_max=float(u1_bar_max),

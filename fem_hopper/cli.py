@@ -52,6 +52,13 @@ def cmd_check(args):
             ("u1_max [m]", d["u1_max"]), ("u1_bar_max", d["u1_bar_max"])]
     for name, value in rows:
         print(f"  {name:40s} {value:.10g}")
+    en = d["en1991_4"]
+    if "error" in en:
+        print(f"  EN 1991-4 hopper loads: not available ({en['error']})")
+    else:
+        print(f"  EN 1991-4 hopper: {'steep' if en['steep'] else 'shallow'}, K = {en['K']:.6g}, "
+              f"F_f = {en['F_filling']:.6g}, F_e = {en['F_discharge']:.6g}, "
+              f"n_f = {en['n_filling']:.6g}, n_e = {en['n_discharge']:.6g}")
     if d["theory_valid"]:
         print("  slice theory assumptions hold: yes")
     else:
@@ -61,6 +68,10 @@ def cmd_check(args):
 
 def _states(case, model):
     """(generator of (State, recorded, cutbacks), total increments, key results)."""
+    if case.surcharge != 0:
+        raise CaseError(f"{case.source}: [hopper] surcharge = {case.surcharge:g} Pa: the "
+                        f"{model} model has a free surface (surcharge 0); only the EN "
+                        "1991-4 curves use a surcharge so far")
     if model == "theory":
         from .slice_theory import SliceTheory
         from .theory_model import key_results, run_theory

@@ -54,6 +54,7 @@ def plot_sigma_n(case, states, path, model, reference=None):
             r = reference[i]
             ax.plot(case.wall_factor * r.sigma_x_bar, r.z_bar, "--", color=line.get_color(),
                     lw=1)
+    _en_curves(ax, case)
     ax.set_xlabel("sigma_n_bar = sigma_n / (gamma z1)")
     ax.set_ylabel("z_bar")
     title = f"{model}: wall normal pressure"
@@ -65,6 +66,20 @@ def plot_sigma_n(case, states, path, model, reference=None):
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def _en_curves(ax, case):
+    """EN 1991-4 p_n for filling and discharge, in the same normalised units."""
+    from .en1991 import en_profiles
+    z = np.linspace(1.0, case.N, 200)
+    try:
+        loads, prof = en_profiles(case, z)
+    except ValueError:
+        return  # no EN discharge factor (wall friction above phi): nothing to draw
+    kind = "steep" if loads.steep else "shallow"
+    for name, style in (("filling", ":"), ("discharge", "-.")):
+        ax.plot(prof[name]["p_n"], z, "k" + style, lw=1.2,
+                label=f"EN 1991-4 {name} ({kind}, n = {getattr(loads, 'n_' + name):.3g})")
 
 
 def plot_history(rows, path, model):

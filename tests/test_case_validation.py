@@ -19,6 +19,7 @@ RULES = [
     ({"hopper": {"wall_friction": 90.0}}, "[hopper] wall_friction = 90.0 is outside [0, 90)"),
     ({"hopper": {"theta_w": 60.0}}, "[hopper] theta_w + wall_friction = 90.0 is not < 90"),
     ({"hopper": {"z1": 0.0}}, "[hopper] z1 = 0.0 is not > 0"),
+    ({"hopper": {"surcharge": -1.0}}, "[hopper] surcharge = -1.0 is not >= 0"),
     ({"hopper": {"z2": 1.0}}, "[hopper] z2 = 1.0 is not > z1 = 1.0"),
     ({"filling": {"steps": 0}}, "[filling] steps = 0 is not >= 1"),
     ({"discharge": {"steps": 0}}, "[discharge] steps = 0 is not >= 1"),
@@ -114,3 +115,20 @@ def test_schedule_lands_on_record_values(case_file):
     u = case.discharge_schedule()
     assert 0.5 in u and 10.0 / 3 in u and u[-1] == 10.0
     assert len(u) == 4  # 3 steps, one split at 0.5; 10/3 is already a step
+
+
+@pytest.mark.parametrize("model", ["theory", "1d"])
+def test_surcharge_is_refused_by_the_models_and_writes_nothing(case_file, tmp_path, model):
+    out = tmp_path / "out"
+    r = cli("run", case_file(hopper={"surcharge": 500.0}), "--out", out, "--model", model)
+    assert r.returncode == 2
+    assert r.stderr.count("\n") == 1
+    assert "[hopper] surcharge = 500 Pa" in r.stderr and "EN 1991-4" in r.stderr
+    assert not out.exists()
+
+
+def test_check_prints_the_en1991_coefficients(case_file):
+    # theta_w = 30, mu = 30, phi = 30 deg: K = 0.55, (1 - K)/(2 tan 30) = 0.3897 < tan 30
+    r = cli("check", case_file())
+    assert r.returncode == 0
+    assert "EN 1991-4 hopper: shallow, K = 0.55" in r.stdout
