@@ -1,4 +1,4 @@
-"""Command line: ``fem-hopper check | run | verify``.
+"""Command line: ``fem-hopper check | run | verify | mesh``.
 
 Bad input is one line on stderr, ``error: ...``, exit status 2, no traceback,
 and nothing already written is touched. A run that fails or is interrupted
@@ -92,8 +92,33 @@ def _states(case, model):
         gen = run_increments(SliceFE(case), targets, case.tolerance, case.max_iterations,
                              case.max_cutbacks)
         return gen, len(targets), dict
-    raise CaseError(f"{case.source}: [model] kind = '2d' is not implemented yet "
-                    "(allowed now: theory, 1d)")
+    return _states_2d(case)
+
+
+# below this margin (deg) between wall friction and phi the 2D model warns
+FRICTION_MARGIN = 4.0
+
+
+def _states_2d(case):
+    from .increments import loading_programme, run_increments
+    from .model2d import WedgeFE
+    if case.wall_friction >= case.phi:
+        raise CaseError(
+            f"{case.source}: [hopper] wall_friction = {case.wall_friction:g} deg is not < "
+            f"[material] phi = {case.phi:g} deg: with fully mobilised wall friction the "
+            "wall is a failure plane and the 2D model has no static solution")
+    if case.wall_friction > case.phi - FRICTION_MARGIN:
+        print(f"warning: wall_friction = {case.wall_friction:g} deg is within "
+              f"{FRICTION_MARGIN:g} deg of phi = {case.phi:g} deg: a static solution with "
+              "fully mobilised friction may not exist", file=sys.stderr)
+    try:
+        model = WedgeFE(case)
+    except ValueError as exc:
+        raise CaseError(f"{case.source}: {exc}") from None
+    targets = loading_programme(case)
+    gen = run_increments(model, targets, case.tolerance, case.max_iterations,
+                         case.max_cutbacks)
+    return gen, len(targets), dict
 
 
 def cmd_run(args):
@@ -168,6 +193,25 @@ def cmd_verify(args):
     return 0 if passed else 1
 
 
+def cmd_mesh(args):
+    from .mesh import wedge_mesh_for_case, write_mesh
+    case = load_case(args.case)
+    if args.h is not None and not args.h > 0:
+        return _err(f"--h {args.h:g} is not > 0 (element size in metres)")
+    out = Path(args.output)
+    if out.suffix != ".msh":
+        return _err(f"-o {out} does not end in .msh (gmsh format)")
+    if out.exists() and not args.force:
+        return _err(f"-o {out} exists (use --force to overwrite)")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    mesh = wedge_mesh_for_case(case, args.h, args.half)
+    write_mesh(mesh, out)
+    ntri = len(mesh.cells_dict["triangle"])
+    print(f"{out}: {ntri} triangles, {len(mesh.points)} vertices, boundaries "
+          f"{', '.join(n for n in mesh.field_data if n != 'hopper')}", file=sys.stderr)
+    return 0
+
+
 def build_parser():
     p = argparse.ArgumentParser(prog="fem-hopper", description=(
         "Wall pressure of a granular solid in a plane wedge hopper during filling and "
@@ -194,6 +238,14 @@ def build_parser():
     v.add_argument("--force", action="store_true", help="overwrite a non-empty --out")
     v.add_argument("--quiet", action="store_true", help="no progress on stderr")
     v.set_defaults(func=cmd_verify)
+    m = sub.add_parser("mesh", help="write a triangular wedge mesh (gmsh 2.2) for the 2D model")
+    m.add_argument("case")
+    m.add_argument("-o", "--output", required=True, help="the .msh file to write")
+    m.add_argument("--h", type=float, help="element size at mid-height [m] "
+                   "(default (z2 - z1)/24); rows shrink towards the outlet")
+    m.add_argument("--half", action="store_true", help="right half with a symmetry axis")
+    m.add_argument("--force", action="store_true", help="overwrite an existing file")
+    m.set_defaults(func=cmd_mesh)
     return p
 
 

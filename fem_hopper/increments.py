@@ -1,17 +1,20 @@
 """The Newton driver: increments, line search, cut-back, landing on recorded loads.
 
 A model answers ``evaluate(w, state, load) -> (R, K, trial_state)``,
-``correction(K, R, dwb) -> dw`` (the Newton correction with the outlet dofs
-moved by dwb; K is whatever the model's evaluate returns), ``initial_state()``,
-``make_state(...)``, and has ``ndofs``, ``bottom`` (the prescribed outlet dofs)
-and ``free``; :func:`sparse_correction` serves models with a sparse K. The driver walks a list of load targets
+``correction(K, R, dwb) -> dw`` (the Newton correction with the prescribed dofs
+moved by dwb; K is whatever the model's evaluate returns), ``equations(R)``
+(the residual components that must vanish), ``prescribed(u1)`` (the values of
+the prescribed dofs at outlet displacement u1), ``initial_state()`` and
+``make_state(...)``, and has ``ndofs``, ``weight`` (the gravity load vector)
+and ``bottom`` (the prescribed dofs); :func:`sparse_correction` serves models
+with a sparse K and plain Dirichlet dofs. The driver walks a list of load targets
 (gravity factor, u1_bar), halving an increment that fails up to
 ``max_cutbacks`` times and then continuing with the requested increments.
 
 Convergence of an iteration needs both
 
-* ||R_free|| <= tol * max(||load * weight||, ||R_bottom||) (residual relative to
-  the load and reaction scale), and
+* ||equations(R)|| <= tol * max(||load * weight||, ||R_bottom||) (residual
+  relative to the load and reaction scale), and
 * ||dw|| <= sqrt(tol) * max(||w||, tiny) (the last correction is negligible;
   with quadratic convergence it is then ~tol as well).
 """
@@ -64,10 +67,10 @@ class Newton:
         outlet increment through the tangent. Returns w, trial, its, res, residuals.
         """
         m = self.model
-        free, bottom = m.free, m.bottom
+        bottom = m.bottom
         w = w0.copy() if predictor is None else predictor.copy()
         R, K, trial = m.evaluate(w, state0, load)
-        dwb = u1 - w[bottom]
+        dwb = m.prescribed(u1) - w[bottom]
         residuals = []
         for it in range(1, self.max_iterations + 1):
             dw = m.correction(K, R, dwb)
@@ -77,7 +80,7 @@ class Newton:
             w, R, K, trial = self._line_search(w, dw, R, state0, load,
                                                first=it == 1 and predictor is None,
                                                floor=self.tol * self.residual_scale(R, load))
-            res = _norm(R[free]) / self.residual_scale(R, load)
+            res = _norm(m.equations(R)) / self.residual_scale(R, load)
             residuals.append(res)
             if not math.isfinite(res):
                 raise _Diverged("non-finite residual")
@@ -98,12 +101,12 @@ class Newton:
         whole too: below it the residual is round-off and cannot guide a search.
         """
         m = self.model
-        r0 = _norm(R[m.free])
+        r0 = _norm(m.equations(R))
         alpha, best = 1.0, None
         for _ in range(6):
             wt = w + alpha * dw
             Rt, Kt, trial = m.evaluate(wt, state0, load)
-            rt = _norm(Rt[m.free])
+            rt = _norm(m.equations(Rt))
             if best is None or rt < best[0]:
                 best = (rt, wt, Rt, Kt, trial)
             if first or rt <= floor or rt <= (1 - 1e-4 * alpha) * r0:

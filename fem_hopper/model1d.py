@@ -143,6 +143,13 @@ class SliceFE:
     def initial_state(self):
         return initial_state(self.zq.size)
 
+    def prescribed(self, u1):
+        """Value of the prescribed outlet dof at outlet displacement u1 (w(1) = u1)."""
+        return np.full(1, u1)
+
+    def equations(self, R):
+        return R[self.free]
+
     def strains(self, w):
         """Principal strains (x, y, z) at the quadrature points, and w there."""
         wl = w[self.dofs]

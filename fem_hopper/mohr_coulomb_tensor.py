@@ -101,3 +101,17 @@ def return_map_tensor(strain, state, mat):
     elastic = principal["region"] == 0
     eps_p[elastic] = state["eps_p"][elastic]
     return stress, C, {"eps_p": eps_p, "region": principal["region"]}
+
+
+def elastic_update_tensor(strain, state, mat):
+    """Linear elastic update with the same signature (yield disabled)."""
+    strain = np.asarray(strain, dtype=float)
+    ee = strain - state["eps_p"]
+    tr = np.trace(ee, axis1=-2, axis2=-1)[:, None, None]
+    stress = mat.lam * tr * np.eye(3) + 2 * mat.G * ee
+    eye = np.eye(3)
+    C = (mat.lam * np.einsum("ij,kl->ijkl", eye, eye)
+         + mat.G * (np.einsum("ik,jl->ijkl", eye, eye) + np.einsum("il,jk->ijkl", eye, eye)))
+    n = strain.shape[0]
+    return stress, np.broadcast_to(C, (n, 3, 3, 3, 3)), {
+        "eps_p": state["eps_p"], "region": np.zeros(n, dtype=int)}

@@ -25,11 +25,14 @@ import numpy as np
 HISTORY_COLUMNS = ("step", "stage", "u1", "u1_bar", "load_factor", "iterations", "residual",
                    "eta_bar", "xi_bar", "sigma_n_max_bar", "z_bar_at_sigma_n_max",
                    "sigma_n_xi_bar", "sigma_z_bottom_bar")
+AXIS_COLUMNS = ("step", "u1_bar", "z", "z_bar", "sigma_z", "sigma_x", "tau_xz", "sigma_z_bar",
+                "sigma_x_bar", "tau_xz_bar")
 PROFILE_COLUMNS = ("step", "u1_bar", "z", "z_bar", "w", "w_bar", "sigma_z", "sigma_x",
                    "sigma_y", "sigma_n", "tau_w", "sigma_z_bar", "sigma_x_bar", "sigma_y_bar",
                    "sigma_n_bar", "tau_w_bar", "zone")
 ZONE_CODES = {"elastic": 0, "passive": 1, "active": 2}
-OWN_OUTPUTS = ("summary.json", "history.csv", "profiles.csv", "fields.pvd", "fields")
+OWN_OUTPUTS = ("summary.json", "history.csv", "profiles.csv", "axis.csv", "fields.pvd",
+               "fields")
 
 
 def prepare_out_dir(out, force, own=None):
@@ -59,7 +62,7 @@ def prepare_out_dir(out, force, own=None):
 def wall_values(case, state):
     """Dimensional and normalised profile columns of one State (dict of arrays)."""
     sc, dsc = case.stress_scale, case.displacement_scale
-    sn = case.wall_factor * state.sigma_x_bar
+    sn = state.wall_pressure(case.wall_factor)
     tw = case.tan_mu * sn
     return {
         "z": state.z_bar * case.z1, "z_bar": state.z_bar,
@@ -72,7 +75,7 @@ def wall_values(case, state):
 
 
 def history_row(case, state):
-    sn = case.wall_factor * state.sigma_x_bar
+    sn = state.wall_pressure(case.wall_factor)
     i = int(np.argmax(sn))
     xi = state.xi_bar
     # the wall pressure at the moving interface (stage 2 only)
@@ -135,11 +138,30 @@ class RunWriter:
                                     + [_fmt(cols[c][i]) for c in PROFILE_COLUMNS[2:-1]]
                                     + [state.zone[i]])
         self._prof.flush()
+        if state.fields is not None and "axis" in state.fields:
+            self._write_axis(state)
         name = f"fields/state_{len(self.records):04d}.vtu"
         write_vtu(self.out / name, self.case, state, cols)
         self.records.append((state.u1_bar, name))
         self.recorded_states.append(state)
         write_pvd(self.out / "fields.pvd", self.records)
+
+    def _write_axis(self, state):
+        """axis.csv (2D model): sigma_z and sigma_x on the symmetry axis x = 0."""
+        path = self.out / "axis.csv"
+        new = not path.exists()
+        ax = state.fields["axis"]
+        sc = self.case.stress_scale
+        with open(path, "a", newline="") as f:
+            out = csv.writer(f)
+            if new:
+                out.writerow(AXIS_COLUMNS)
+            for i in range(len(ax["z_bar"])):
+                out.writerow([state.step, _fmt(state.u1_bar), _fmt(ax["z_bar"][i] * self.case.z1),
+                              _fmt(ax["z_bar"][i]), _fmt(ax["sigma_z_bar"][i] * sc),
+                              _fmt(ax["sigma_x_bar"][i] * sc), _fmt(ax["tau_xz_bar"][i] * sc),
+                              _fmt(ax["sigma_z_bar"][i]), _fmt(ax["sigma_x_bar"][i]),
+                              _fmt(ax["tau_xz_bar"][i])])
 
     def finish(self, status, reason="", where="", key_results=None, extra=None):
         """Close the CSVs and write summary.json; returns the summary dict."""
@@ -173,8 +195,11 @@ def _json(obj):
 
 
 def write_vtu(path, case, state, cols=None):
-    """A line mesh along z (x = y = 0) with the profile fields as point data."""
+    """A line mesh along z (x = y = 0) with the profile fields as point data, or for
+    the 2D model its triangles with the whole-domain fields (dimensional and _bar)."""
     import meshio
+    if state.fields is not None:
+        return _write_vtu_2d(path, case, state.fields)
     cols = cols or wall_values(case, state)
     n = len(state.z_bar)
     points = np.zeros((n, 3))
@@ -185,6 +210,25 @@ def write_vtu(path, case, state, cols=None):
     if state.plastic_strain is not None:
         data["plastic_strain"] = np.asarray(state.plastic_strain, dtype=float)
     meshio.write(str(path), meshio.Mesh(points, cells, point_data=data))
+
+
+def _write_vtu_2d(path, case, fields):
+    import meshio
+    sc, dsc = case.stress_scale, case.displacement_scale
+    data = {}
+    for name, v in fields["point_data"].items():
+        v = np.asarray(v, dtype=float)
+        if name in ("plastic", "plastic_strain"):
+            data[name] = v
+            continue
+        scale = dsc if name == "displacement" else sc
+        data[name] = v * scale
+        data[name + "_bar"] = v
+    if "sigma_n_wall_bar" in fields:
+        data["sigma_n_wall_bar"] = fields["sigma_n_wall_bar"]
+        data["sigma_n_wall"] = fields["sigma_n_wall_bar"] * sc
+    meshio.write(str(path), meshio.Mesh(np.asarray(fields["points"]) * case.z1,
+                                        fields["cells"], point_data=data))
 
 
 def write_pvd(path, records):

@@ -32,7 +32,7 @@ def plot_state(case, state, path, model):
     ax.plot(state.sigma_z_bar, state.z_bar, label="sigma_z_bar")
     ax.plot(state.sigma_x_bar, state.z_bar, label="sigma_x_bar")
     ax.plot(state.sigma_y_bar, state.z_bar, label="sigma_y_bar")
-    ax.plot(case.wall_factor * state.sigma_x_bar, state.z_bar, "k", lw=2, label="sigma_n_bar")
+    ax.plot(state.wall_pressure(case.wall_factor), state.z_bar, "k", lw=2, label="sigma_n_bar")
     ax.set_xlabel("stress / (gamma z1), compression positive")
     ax.set_ylabel("z_bar = z / z1 (up from apex)")
     ax.set_title(f"{model}: {state.stage}, u1_bar = {state.u1_bar:.4g}\n"
@@ -48,7 +48,7 @@ def plot_sigma_n(case, states, path, model, reference=None):
     """Wall pressure sigma_n_bar(z_bar) for every recorded state (optional reference)."""
     fig, ax = plt.subplots(figsize=(5.5, 6))
     for i, s in enumerate(states):
-        line, = ax.plot(case.wall_factor * s.sigma_x_bar, s.z_bar,
+        line, = ax.plot(s.wall_pressure(case.wall_factor), s.z_bar,
                         label=f"u1_bar = {s.u1_bar:.4g}")
         if reference is not None:
             r = reference[i]

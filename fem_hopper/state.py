@@ -4,7 +4,9 @@ A State holds one converged (or analytic) state of the hopper in the paper's
 normalised units (``_bar``): z_bar = z/z1, sigma_bar = sigma/(gamma z1),
 w_bar = E w/(gamma z1^2). Compression is positive and w is positive downward.
 Stresses are the principal ones of the slice model (sigma_z, sigma_x, sigma_y);
-the wall pressure is sigma_n = sigma_x/(1 - tan mu tan theta_w).
+the wall pressure is sigma_n = sigma_x/(1 - tan mu tan theta_w). The 2D model's
+States hold the values along its wall (z_bar of the wall points), its own
+sigma_n from the wall reactions, and the whole-domain fields for the VTU.
 """
 
 from __future__ import annotations
@@ -36,6 +38,14 @@ class State:
     residual: float = 0.0
     plastic_strain: np.ndarray | None = None
     residuals: tuple = field(default=(), repr=False)
+    # the 2D model's wall pressure from the wall reactions (None: sigma_x times
+    # the wall factor, the slice models' relation) and its whole-domain fields
+    sigma_n_bar: np.ndarray | None = None
+    fields: dict | None = field(default=None, repr=False)
+
+    def wall_pressure(self, wall_factor):
+        """sigma_n_bar at z_bar: the model's own, or wall_factor * sigma_x_bar."""
+        return wall_factor * self.sigma_x_bar if self.sigma_n_bar is None else self.sigma_n_bar
 
 
 def stage_of(zone, filling):

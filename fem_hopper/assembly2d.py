@@ -1,0 +1,121 @@
+"""Plane-strain small-strain assembly with vector P2 triangles (scikit-fem).
+
+Compression positive: eps = -sym(grad u); the internal force and consistent
+tangent of integral sigma : eps(v) dA from the Mohr-Coulomb tensor return map
+at every quadrature point, evaluated with element arrays precomputed from the
+skfem basis (batched products, no Python loop over elements). eps_yy = 0
+(plane strain); sigma_yy is kept. Used by the wedge model and by the
+verification's patch and homogeneous-compression tests on any mesh.
+
+Example
+-------
+>>> import numpy as np
+>>> from skfem import MeshTri
+>>> from fem_hopper.assembly2d import PlaneStrainFE
+>>> from fem_hopper.mohr_coulomb import MohrCoulomb
+>>> fe = PlaneStrainFE(MeshTri().refined(2), MohrCoulomb(1.0, 0.3, 30.0, 0.0), False)
+>>> R, K, _ = fe.evaluate(np.zeros(fe.ndofs), fe.initial_state(), 0.0)
+>>> float(abs(R).max()), K.shape == (fe.ndofs, fe.ndofs)
+(0.0, True)
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+from skfem import Basis, ElementTriP2, ElementVector
+
+from .mohr_coulomb_tensor import elastic_update_tensor, initial_state_tensor, return_map_tensor
+
+INTORDER = 2  # three-point rule: exact for the P2 stiffness on straight triangles
+XX, YY, ZZ = 0, 1, 2  # tensor axes (x, y, z); y is the plane-strain direction
+
+
+class PlaneStrainFE:
+    """Vector P2 plane strain on a skfem MeshTri whose coordinates are (x, z)."""
+
+    def __init__(self, mesh, material, plasticity=True):
+        self.mesh = mesh
+        self.material = material
+        self.update = return_map_tensor if plasticity else elastic_update_tensor
+        self.basis = Basis(mesh, ElementVector(ElementTriP2()), intorder=INTORDER)
+        self._element_arrays()
+
+    @property
+    def ndofs(self):
+        return self.basis.N
+
+    def initial_state(self):
+        return initial_state_tensor(self.nqp)
+
+    def _element_arrays(self):
+        """B: compression-positive (eps_xx, eps_zz, gamma_xz) per local dof, and dx."""
+        b = self.basis
+        G = np.stack([np.asarray(f[0].grad) for f in b.basis], axis=-1)  # (2, 2, e, q, i)
+        V = np.stack([np.asarray(f[0]) for f in b.basis], axis=-1)  # (2, e, q, i)
+        self.B = -np.stack([G[0, 0], G[1, 1], G[0, 1] + G[1, 0]], axis=2)  # (e, q, 3, i)
+        self.dx = np.asarray(b.dx)
+        self.BtW = (self.B * self.dx[..., None, None]).reshape(
+            self.dx.shape[0], -1, self.B.shape[-1]).transpose(0, 2, 1)     # (e, i, q*3)
+        self.dofs = b.element_dofs.T                                        # (e, i)
+        # gravity b = (0, -1) per unit load
+        self.weight = np.bincount(self.dofs.ravel(), np.einsum(
+            "eqi,eq->ei", -V[1], self.dx).ravel(), minlength=b.N)
+        rows = np.repeat(self.dofs, self.dofs.shape[1], axis=1).ravel()
+        cols = np.tile(self.dofs, (1, self.dofs.shape[1])).ravel()
+        pattern = sp.csr_matrix((np.arange(rows.size) + 1.0, (rows, cols)), shape=(b.N, b.N))
+        pattern.sum_duplicates()
+        # map every element-matrix entry to its slot in the CSR data array
+        pattern.data = np.arange(pattern.nnz, dtype=float)
+        self._csr = pattern
+        self._slot = np.asarray(pattern[rows, cols]).ravel().astype(int)
+        self.nqp = self.dx.size
+
+    def strains(self, u):
+        e = np.einsum("eqai,ei->eqa", self.B, u[self.dofs]).reshape(-1, 3)
+        eps = np.zeros((e.shape[0], 3, 3))
+        eps[:, XX, XX], eps[:, ZZ, ZZ] = e[:, 0], e[:, 1]
+        eps[:, XX, ZZ] = eps[:, ZZ, XX] = 0.5 * e[:, 2]
+        return eps
+
+    def evaluate(self, u, state, load):
+        sig, C, new = self.update(self.strains(u), state, self.material)
+        ne, nq = self.dx.shape
+        s = np.stack([sig[:, XX, XX], sig[:, ZZ, ZZ], sig[:, XX, ZZ]], axis=-1)
+        ij = [(XX, XX), (ZZ, ZZ), (XX, ZZ)]
+        D = np.stack([np.stack([C[:, a, b, k, l] for k, l in ij], axis=-1)
+                      for a, b in ij], axis=1)                           # (n, 3, 3)
+        R = np.bincount(self.dofs.ravel(), (self.BtW @ s.reshape(ne, nq * 3, 1))[..., 0]
+                        .ravel(), minlength=self.ndofs) - load * self.weight
+        DB = (D.reshape(ne, nq, 3, 3) @ self.B).reshape(ne, nq * 3, -1)
+        Ke = self.BtW @ DB
+        K = self._csr.copy()
+        K.data = np.bincount(self._slot, Ke.ravel(), minlength=self._csr.nnz)
+        return R, K, dict(new, sigma=sig)
+
+    def _projector(self):
+        """L2 projection of quadrature values onto the scalar P2 space (factorised once)."""
+        if getattr(self, "_proj", None) is None:
+            from skfem import BilinearForm
+
+            @BilinearForm
+            def mass(u, v, _):
+                return u * v
+
+            sb = Basis(self.mesh, ElementTriP2(), intorder=INTORDER)
+            phi = np.stack([np.asarray(f[0]) for f in sb.basis], axis=-1)   # (e, q, i)
+            self._proj = (sb, spla.splu(mass.assemble(sb).tocsc()),
+                          phi * np.asarray(sb.dx)[..., None], sb.element_dofs.T)
+        return self._proj
+
+    def project(self, values):
+        """Nodal (scalar P2) values of quadrature-point ``values`` (n_qp, ...) ."""
+        sb, lu, phidx, dofs = self._projector()
+        ne, nq = self.dx.shape
+        v = np.asarray(values).reshape(ne, nq, -1)
+        rhs = np.stack([np.bincount(dofs.ravel(), np.einsum("eqi,eq->ei", phidx, v[..., k])
+                                    .ravel(), minlength=sb.N) for k in range(v.shape[-1])],
+                       axis=-1)
+        return lu.solve(rhs)
+

@@ -1,0 +1,96 @@
+"""Triangular meshes of the plane wedge hopper, with named boundaries (meshio, gmsh 2.2).
+
+The trapezoid |x| <= z tan(theta_w), z1 <= z <= z2 (z up from the apex), or its
+right half 0 <= x <= z tan(theta_w). A structured triangulation of the unit
+square is mapped onto it: the width shrinks towards the outlet with z, and the
+rows are graded in z towards the outlet, so the elements are smallest at the
+outlet corner. Boundaries: ``wall``, ``outlet``, ``surface`` and, for a half
+model, ``axis``; the triangles are the physical surface ``hopper``.
+
+Example
+-------
+>>> from fem_hopper.mesh import wedge_mesh
+>>> m = wedge_mesh(theta_w=30.0, z1=1.0, z2=5.0, h=0.5, half=True)
+>>> sorted(m.field_data)
+['axis', 'hopper', 'outlet', 'surface', 'wall']
+"""
+
+from __future__ import annotations
+
+import math
+
+import meshio
+import numpy as np
+
+TAGS = {"wall": 1, "outlet": 2, "surface": 3, "axis": 4, "hopper": 10}
+# first row height relative to a uniform row: rows grow linearly from the outlet
+OUTLET_ROW_FRACTION = 0.4
+
+
+def _rows(z1, z2, n):
+    """n + 1 row heights from z1 to z2, the first row OUTLET_ROW_FRACTION of uniform."""
+    t = np.linspace(0.0, 1.0, n + 1)
+    a = OUTLET_ROW_FRACTION
+    return z1 + (z2 - z1) * (a * t + (1 - a) * t * t)
+
+
+def _triangles(nx, nz):
+    """Two triangles per cell of an (nx, nz) grid, diagonals alternating (no bias)."""
+    i, j = np.meshgrid(np.arange(nx), np.arange(nz), indexing="ij")
+    i, j = i.ravel(), j.ravel()
+    n00 = j * (nx + 1) + i
+    n10, n01, n11 = n00 + 1, n00 + nx + 1, n00 + nx + 2
+    flip = (i + j) % 2 == 1
+    a = np.where(flip[:, None], np.c_[n00, n10, n01], np.c_[n00, n10, n11])
+    b = np.where(flip[:, None], np.c_[n10, n11, n01], np.c_[n00, n11, n01])
+    return np.vstack([a, b])
+
+
+def wedge_mesh(theta_w, z1, z2, h, half=False):
+    """A meshio.Mesh of the hopper with element size about ``h`` at mid-height."""
+    tan_w = math.tan(math.radians(theta_w))
+    z_mid = 0.5 * (z1 + z2)
+    width = z_mid * tan_w * (1 if half else 2)
+    nx = max(2, math.ceil(width / h))
+    nz = max(2, math.ceil((z2 - z1) / h))
+    z = _rows(z1, z2, nz)
+    s = np.linspace(0.0, 1.0, nx + 1) if half else np.linspace(-1.0, 1.0, nx + 1)
+    S, Z = np.meshgrid(s, z)                      # (nz + 1, nx + 1), row-major in z
+    X = S * Z * tan_w
+    points = np.c_[X.ravel(), Z.ravel(), np.zeros(X.size)]
+    tri = _triangles(nx, nz)
+    # orient counter-clockwise
+    p = points[:, :2]
+    a, b = p[tri[:, 1]] - p[tri[:, 0]], p[tri[:, 2]] - p[tri[:, 0]]
+    area = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    tri[area < 0] = tri[area < 0][:, [0, 2, 1]]
+    idx = np.arange((nz + 1) * (nx + 1)).reshape(nz + 1, nx + 1)
+    lines, tags = [], []
+
+    def edge(nodes, name):
+        lines.append(np.c_[nodes[:-1], nodes[1:]])
+        tags.append(np.full(len(nodes) - 1, TAGS[name]))
+
+    edge(idx[0, :], "outlet")
+    edge(idx[-1, :], "surface")
+    edge(idx[:, -1], "wall")
+    edge(idx[:, 0], "axis" if half else "wall")
+    lines, tags = np.vstack(lines), np.concatenate(tags)
+    names = ["wall", "outlet", "surface"] + (["axis"] if half else [])
+    field_data = {n: np.array([TAGS[n], 1]) for n in names}
+    field_data["hopper"] = np.array([TAGS["hopper"], 2])
+    phys = [np.full(len(tri), TAGS["hopper"]), tags]
+    return meshio.Mesh(points, [("triangle", tri), ("line", lines)],
+                       cell_data={"gmsh:physical": phys, "gmsh:geometrical": phys},
+                       field_data=field_data)
+
+
+def write_mesh(mesh, path):
+    """gmsh 2.2 ASCII: read by gmsh, ParaView (through meshio) and skfem."""
+    meshio.write(str(path), mesh, file_format="gmsh22", binary=False)
+
+
+def wedge_mesh_for_case(case, h=None, half=True):
+    """The case's hopper in metres; h defaults to (z2 - z1)/24."""
+    h = (case.z2 - case.z1) / 24 if h is None else h
+    return wedge_mesh(case.theta_w, case.z1, case.z2, h, half)

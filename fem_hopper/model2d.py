@@ -1,0 +1,293 @@
+"""2D plane-strain wedge model (scikit-fem, vector P2 triangles), normalised units.
+
+Coordinates (x, z) = (x, z)/z1 with z up from the apex; E = gamma = 1, as in
+the 1D model. Unknown: the displacement u = (u_x, u_z) (u_z < 0 is downward;
+``w = -u_z``). Strains and stresses are **compression positive**:
+eps = -sym(grad u), and the weak form is
+
+    integral sigma : eps(v) dA = integral b . v dA,     b = (0, -load),
+
+with eps_yy = 0 (plane strain, sigma_yy kept) and the Mohr-Coulomb tensor
+return map at every quadrature point.
+
+Boundary conditions
+-------------------
+* wall (x = +-z tan(theta_w)): no penetration, u . n = 0, exact: each wall
+  node keeps one unknown, its tangential displacement u_t (u = t u_t). Its
+  equation is the nodal balance along d = t + tan(mu) n, which says that the
+  wall's tangential nodal force on the material is tan(mu) times its normal
+  (compressive) nodal force and acts upward along the wall: Coulomb friction
+  fully mobilised against the downward slip. The wall normal reaction is
+  recovered as a pressure sigma_n by the wall's boundary mass matrix.
+* outlet (z = z1): u_z = -u1 (0 while filling), u_x free (smooth gate); the
+  outlet-wall corner moves along the wall.
+* axis (half model): u_x = 0. Surface: traction free.
+
+Example
+-------
+>>> from fem_hopper.case import case_from_dict
+>>> from fem_hopper.model2d import WedgeFE
+>>> case = case_from_dict({
+...     "hopper": {"theta_w": 30.0, "wall_friction": 20.0, "z1": 1.0, "z2": 3.0},
+...     "material": {"E": 1.0, "nu": 0.3, "phi": 30.0, "psi": 0.0, "c": 0.0, "gamma": 1.0},
+...     "model": {"kind": "2d"}})
+>>> fe = WedgeFE(case, h=0.5)
+>>> fe.ndofs > 0 and fe.wall_nodes.size > 0
+True
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+from skfem import Basis, ElementTriP2, FacetBasis, MeshTri
+
+from .assembly2d import XX, YY, ZZ, PlaneStrainFE
+from .mesh import wedge_mesh_for_case, write_mesh
+from .mohr_coulomb import MohrCoulomb
+
+# Apex tangent fraction when the case does not set [solver] apex_stiffness: in 2D
+# the cohesionless free surface puts whole patches at the apex in the first
+# filling increment, and 1e-6 D there leaves the Newton matrix near-singular. The
+# stresses (and so the converged state) do not depend on this value.
+APEX_STIFFNESS_2D = 1e-2
+# Cohesion (in units of gamma z1) given to a cohesionless material in 2D. With
+# c = 0 the stress-free start of filling sends the Newton iterates near the free
+# surface into tension, where every point returns to the apex and the iteration
+# runs away on fine meshes; a cohesion of 1e-3 gamma z1 lets those points stay
+# elastic on the way. It shifts the yield surface by 2 c cos(phi) ~ 2e-3 of the
+# stress at one outlet depth; tests/test_model2d.py measures its effect on the
+# wall pressure (halving it changes sigma_n by < 1e-3 relative).
+COHESION_2D = 1e-3
+
+
+def _quiet_load(path):
+    """MeshTri.load, without the blank line meshio's gmsh reader prints."""
+    import contextlib
+    import io
+    with contextlib.redirect_stdout(io.StringIO()):
+        return MeshTri.load(str(path))
+
+
+def load_mesh(case, h=None, half=True):
+    """The case's mesh in normalised coordinates: ``[model] mesh`` or a generated one."""
+    if case.mesh:
+        mesh = _quiet_load(case.mesh)
+    else:
+        import tempfile
+        from pathlib import Path
+        with tempfile.TemporaryDirectory() as tmp:
+            path = Path(tmp) / "wedge.msh"
+            write_mesh(wedge_mesh_for_case(case, h, half), path)
+            mesh = _quiet_load(str(path))
+    for name in ("wall", "outlet", "surface"):
+        if name not in (mesh.boundaries or {}):
+            raise ValueError(f"mesh {case.mesh or '<generated>'} has no boundary named "
+                             f"'{name}' (needs wall, outlet, surface and, for a half "
+                             "model, axis)")
+    return mesh.scaled(1.0 / case.z1) if case.z1 != 1.0 else mesh
+
+
+class WedgeFE(PlaneStrainFE):
+    """The 2D model for one Case; answers the Newton driver like the 1D model."""
+
+    def __init__(self, case, h=None, half=True):
+        self.case = case
+        given = "apex_stiffness" in (case.raw or {}).get("solver", {})
+        self.cohesion = case.c_bar if case.c_bar > 0 else COHESION_2D
+        material = MohrCoulomb(E=1.0, nu=case.nu, phi=case.phi, psi=case.psi, c=self.cohesion,
+                               apex_stiffness=case.apex_stiffness if given
+                               else APEX_STIFFNESS_2D)
+        super().__init__(load_mesh(case, h, half), material, case.plasticity)
+        self.tan_w = math.tan(math.radians(case.theta_w))
+        self.tan_mu = case.tan_mu
+        self._constraints()
+        self._wall_mass()
+
+    # -- set-up --------------------------------------------------------------
+    def _constraints(self):
+        """Prescribed dofs (outlet, axis, corner), wall rotations, reduced maps T and P."""
+        b, m = self.basis, self.mesh
+        N = b.N
+        locs = b.doflocs
+        node = {}
+        for name in m.boundaries:
+            d = b.get_dofs(name)
+            xs = np.concatenate([d.nodal["u^1"], d.facet["u^1"]])
+            zs = np.concatenate([d.nodal["u^2"], d.facet["u^2"]])
+            for ix, iz in zip(xs, zs):
+                node.setdefault((int(ix), int(iz)), set()).add(name)
+        presc, coef = [], []
+        cols_T, rows_P = [], []   # (dof indices, weights) per reduced unknown / equation
+        wall_nodes = []
+        constrained = set()
+        for (ix, iz), names in node.items():
+            x = locs[0, ix]
+            side = 1.0 if x >= 0 else -1.0
+            n_out = np.array([side, -self.tan_w]) / math.hypot(1.0, self.tan_w)
+            t = np.array([side * self.tan_w, 1.0]) / math.hypot(1.0, self.tan_w)
+            if "outlet" in names and "wall" in names:
+                presc += [ix, iz]
+                coef += [-side * self.tan_w, -1.0]     # slides down along the wall
+                constrained.update((ix, iz))
+            elif "outlet" in names:
+                presc.append(iz)
+                coef.append(-1.0)
+                constrained.add(iz)
+                if "axis" in names:
+                    presc.append(ix)
+                    coef.append(0.0)
+                    constrained.add(ix)
+            elif "wall" in names:
+                cols_T.append(([ix, iz], t))
+                rows_P.append(([ix, iz], t + self.tan_mu * n_out))
+                wall_nodes.append((ix, iz, n_out))
+                constrained.update((ix, iz))
+            elif "axis" in names:
+                presc.append(ix)
+                coef.append(0.0)
+                constrained.add(ix)
+        free = np.setdiff1d(np.arange(N), np.fromiter(constrained, int))
+        self.bottom = np.array(presc, dtype=int)
+        self.coef = np.array(coef)
+        self.free = free
+        self.wall_nodes = np.array([(i, j) for i, j, _ in wall_nodes], dtype=int)
+        self.wall_normals = np.array([n for _, _, n in wall_nodes])
+        nred = free.size + len(cols_T)
+        r_T = list(free)
+        c_T = list(range(free.size))
+        v_T = [1.0] * free.size
+        r_P, c_P, v_P = list(range(free.size)), list(free), [1.0] * free.size
+        for k, ((ids, t), (_, d)) in enumerate(zip(cols_T, rows_P)):
+            j = free.size + k
+            r_T += ids
+            c_T += [j, j]
+            v_T += list(t)
+            r_P += [j, j]
+            c_P += ids
+            v_P += list(d)
+        self.T = sp.csr_matrix((v_T, (r_T, c_T)), shape=(N, nred))
+        self.P = sp.csr_matrix((v_P, (r_P, c_P)), shape=(nred, N))
+
+    def _wall_mass(self):
+        """Boundary mass of the wall, to turn nodal normal reactions into pressure."""
+        fb = FacetBasis(self.mesh, ElementTriP2(), facets=self.mesh.boundaries["wall"])
+        from skfem import BilinearForm
+
+        @BilinearForm
+        def mass(u, v, _):
+            return u * v
+
+        M = mass.assemble(fb).tocsr()
+        dofs = fb.get_dofs(self.mesh.boundaries["wall"]).flatten()
+        self._wall_scalar = np.unique(dofs)
+        self._wall_M = M[self._wall_scalar][:, self._wall_scalar].tocsc()
+        scalar_locs = Basis(self.mesh, ElementTriP2()).doflocs
+        self.wall_xz = scalar_locs[:, self._wall_scalar]
+        # vector dof pairs of the same wall points, in the same order
+        vec = {tuple(np.round(self.basis.doflocs[:, ix], 12)): (ix, iz)
+               for ix, iz in self.wall_nodes}
+        pairs = []
+        for p in self.wall_xz.T:
+            key = tuple(np.round(p, 12))
+            pairs.append(vec.get(key, (-1, -1)))
+        self._wall_pairs = np.array(pairs)
+
+    # -- the driver's questions ---------------------------------------------
+    @property
+    def ndofs(self):
+        return self.basis.N
+
+    def prescribed(self, u1):
+        return u1 * self.coef
+
+    def equations(self, R):
+        return self.P @ R
+
+    def correction(self, K, R, dwb):
+        dw = np.zeros_like(R)
+        dw[self.bottom] = dwb
+        rhs = -(self.P @ (R + K[:, self.bottom] @ dwb))
+        Kr = (self.P @ K @ self.T).tocsc()
+        dw += self.T @ spla.spsolve(Kr, rhs)
+        return dw
+
+    # -- wall values ---------------------------------------------------------
+    def wall_pressure(self, R):
+        """sigma_n (compression positive) at the wall's P2 points, from the reactions.
+
+        The wall's nodal force on the material is -R (R = internal - external);
+        its normal component against the outward normal is the nodal pressure
+        force, spread back into a pressure by the boundary mass matrix. The
+        corner node carries the outlet reaction too and is left to the solve.
+        """
+        f = np.zeros(len(self._wall_scalar))
+        ok = self._wall_pairs[:, 0] >= 0
+        ix, iz = self._wall_pairs[ok, 0], self._wall_pairs[ok, 1]
+        normals = {(i, j): n for (i, j), n in zip(map(tuple, self.wall_nodes),
+                                                  self.wall_normals)}
+        n = np.array([normals[(i, j)] for i, j in zip(ix, iz)])
+        f[ok] = -(R[ix] * n[:, 0] + R[iz] * n[:, 1])
+        M = self._wall_M
+        keep = np.flatnonzero(ok)
+        p = np.full(len(f), np.nan)
+        p[keep] = spla.spsolve(M[keep][:, keep].tocsc(), f[keep])
+        return p
+
+    def make_state(self, u, mat, step, stage_filling, u1, load, iterations, residual,
+                   residuals=()):
+        """A State of the wall values (right wall, sorted by z) plus the 2D fields."""
+        from .mohr_coulomb import equivalent_plastic_strain
+        from .state import State, interfaces, stage_of
+        sig = mat["sigma"]
+        ne, nq = self.dx.shape
+        s = np.stack([sig[:, XX, XX], sig[:, ZZ, ZZ], sig[:, XX, ZZ]], axis=-1)
+        R = np.bincount(self.dofs.ravel(), (self.BtW @ s.reshape(ne, nq * 3, 1))[..., 0]
+                        .ravel(), minlength=self.ndofs) - load * self.weight
+        plastic = (mat["region"] != 0).astype(float)
+        eps_p = equivalent_plastic_strain(mat["eps_p"].reshape(-1, 9) * np.sqrt(1.0))
+        nodal = self.project(np.c_[sig[:, XX, XX], sig[:, YY, YY], sig[:, ZZ, ZZ],
+                                   sig[:, XX, ZZ], plastic, eps_p])
+        p_wall = self.wall_pressure(R)
+        right = self.wall_xz[0] > 0
+        order = np.flatnonzero(right)[np.argsort(self.wall_xz[1, right])]
+        w_nodes = self._wall_scalar[order]
+        sx, sy, sz, _, pl, ep = (nodal[w_nodes, k] for k in range(6))
+        zone = np.where(pl > 0.5, np.where(sx >= sz, "passive", "active"), "elastic")
+        z = self.wall_xz[1, order]
+        eta, xi = interfaces(z, zone)
+        pairs = self._wall_pairs[order]
+        uz = np.where(pairs[:, 1] >= 0, u[np.maximum(pairs[:, 1], 0)], -u1)
+        fields = self._fields(u, nodal, p_wall)
+        return State(step=step, stage=stage_of(zone, stage_filling), u1_bar=u1,
+                     load_factor=load, z_bar=z, w_bar=-uz, sigma_z_bar=sz,
+                     sigma_x_bar=sx, sigma_y_bar=sy, zone=zone, eta_bar=eta, xi_bar=xi,
+                     iterations=iterations, residual=residual, plastic_strain=ep,
+                     residuals=tuple(residuals), sigma_n_bar=p_wall[order], fields=fields)
+
+    def _fields(self, u, nodal, p_wall):
+        """Vertex fields for the VTU (the P2 mesh's vertices, normalised units)."""
+        nv = self.mesh.p.shape[1]
+        sn = np.full(nv, np.nan)
+        vert = self._wall_scalar < nv   # scalar P2 dofs: vertices first
+        sn[self._wall_scalar[vert]] = p_wall[vert]
+        ux, uz = u[0:2 * nv:2], u[1:2 * nv:2]
+        sxx, syy, szz, sxz, pl, ep = (nodal[:nv, k] for k in range(6))
+        tensor = np.zeros((nv, 9))
+        tensor[:, 0], tensor[:, 4], tensor[:, 8] = sxx, syy, szz
+        tensor[:, 2] = tensor[:, 6] = sxz
+        principal = np.linalg.eigvalsh(tensor.reshape(nv, 3, 3))[:, ::-1]
+        points = np.c_[self.mesh.p[0], np.zeros(nv), self.mesh.p[1]]
+        axis = np.isclose(self.mesh.p[0], 0.0)
+        order = np.flatnonzero(axis)[np.argsort(self.mesh.p[1, axis])]
+        return {"points": points, "cells": [("triangle", self.mesh.t.T)],
+                "sigma_n_wall_bar": sn,
+                "point_data": {"displacement": np.c_[ux, np.zeros(nv), uz],
+                               "stress": tensor, "sigma_1": principal[:, 0],
+                               "sigma_2": principal[:, 1], "sigma_3": principal[:, 2],
+                               "plastic": pl, "plastic_strain": ep},
+                "axis": {"z_bar": self.mesh.p[1, order], "sigma_z_bar": szz[order],
+                         "sigma_x_bar": sxx[order], "tau_xz_bar": sxz[order]}}

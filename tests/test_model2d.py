@@ -1,0 +1,128 @@
+"""The 2D wedge model: mesh, exact wall constraint, friction law, outputs."""
+
+import math
+
+import meshio
+import numpy as np
+import pytest
+from conftest import cli
+
+from fem_hopper.case import case_from_dict
+from fem_hopper.increments import loading_programme, run_increments
+from fem_hopper.mesh import wedge_mesh, write_mesh
+from fem_hopper.model2d import WedgeFE, load_mesh
+
+
+def wedge_case(**model):
+    discharge = model.pop("discharge", {"u1_bar_max": 1.0, "steps": 4, "record": [1.0]})
+    return case_from_dict({
+        "hopper": {"theta_w": 30.0, "wall_friction": 20.0, "z1": 1.0, "z2": 3.0},
+        "material": {"E": 1.0, "nu": 1 / 3, "phi": 30.0, "psi": 0.0, "c": 0.0, "gamma": 1.0},
+        "discharge": discharge, "model": dict({"kind": "2d"}, **model)})
+
+
+@pytest.mark.parametrize("half", [True, False])
+def test_mesh_covers_the_trapezoid_with_named_boundaries(tmp_path, half):
+    m = wedge_mesh(30.0, 1.0, 3.0, 0.3, half=half)
+    p, t = m.points[:, :2], m.cells_dict["triangle"]
+    a, b = p[t[:, 1]] - p[t[:, 0]], p[t[:, 2]] - p[t[:, 0]]
+    area = 0.5 * (a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0])
+    assert np.all(area > 0)
+    exact = math.tan(math.radians(30.0)) * (3.0 ** 2 - 1.0) * (0.5 if half else 1.0)
+    assert area.sum() == pytest.approx(exact, rel=1e-12)
+    write_mesh(m, tmp_path / "w.msh")
+    back = meshio.read(tmp_path / "w.msh")
+    assert set(back.field_data) >= {"wall", "outlet", "surface", "hopper"}
+    assert ("axis" in back.field_data) == half
+
+
+def test_wall_constraint_is_exact_and_friction_fully_mobilised():
+    case = wedge_case()
+    fe = WedgeFE(case, h=0.3)
+    run = list(run_increments(fe, loading_programme(case)))
+    assert run[-1][0].u1_bar == pytest.approx(1.0)
+    # rebuild the final displacement from a fresh solve to reach the internals
+    w = np.zeros(fe.ndofs)
+    state = fe.initial_state()
+    from fem_hopper.increments import Newton
+    newton = Newton(fe, 1e-10, 25)
+    for target in loading_programme(case):
+        w, trial, *_ = newton.solve(w, state, target.load, target.u1)
+        state = {"eps_p": trial["eps_p"], "region": trial["region"]}
+    ix, iz = fe.wall_nodes[:, 0], fe.wall_nodes[:, 1]
+    n = fe.wall_normals
+    un = w[ix] * n[:, 0] + w[iz] * n[:, 1]
+    assert np.abs(un).max() <= 1e-14 * np.abs(w).max()
+    R, _, _ = fe.evaluate(w, state, 1.0)
+    f_n = -(R[ix] * n[:, 0] + R[iz] * n[:, 1])        # compressive normal nodal force
+    t = np.c_[-n[:, 1], n[:, 0]] * np.sign(n[:, 0])[:, None]   # up along the wall
+    f_t = R[ix] * t[:, 0] + R[iz] * t[:, 1]
+    # compressive everywhere but at the free-surface corner, where the regularising
+    # cohesion (1e-3 gamma z1) allows a trace of tension
+    assert np.sum(f_n > 0) >= len(f_n) - 2 and f_n.min() > -0.01 * f_n.max()
+    np.testing.assert_allclose(f_t, fe.tan_mu * f_n, rtol=1e-8, atol=1e-10 * f_n.max())
+
+
+def test_mesh_file_without_a_wall_is_refused(tmp_path):
+    m = wedge_mesh(30.0, 1.0, 3.0, 0.5, half=True)
+    m.field_data.pop("wall")
+    write_mesh(m, tmp_path / "nowall.msh")
+    case = wedge_case(mesh=str(tmp_path / "nowall.msh"))
+    with pytest.raises(ValueError, match="no boundary named 'wall'"):
+        load_mesh(case)
+
+
+def test_run_2d_writes_fields_that_pyvista_reads(case_file, tmp_path):
+    import pyvista as pv
+    out = tmp_path / "out"
+    case = case_file(hopper={"wall_friction": 20.0, "z2": 3.0},
+                     discharge={"u1_bar_max": 0.5, "steps": 2, "record": [0.5]},
+                     model={"kind": "2d"})
+    r = cli("run", case, "--out", out, "--quiet")
+    assert r.returncode == 0, r.stderr
+    grid = pv.read(out / "fields" / "state_0001.vtu")
+    for name in ("displacement", "stress", "sigma_1", "sigma_3", "sigma_n_wall", "plastic",
+                 "plastic_strain"):
+        assert name in grid.array_names
+    assert grid.n_cells > 50
+    assert (out / "axis.csv").read_text().startswith("step,u1_bar,z,z_bar,sigma_z")
+    assert "sigma_n" in (out / "profiles.csv").read_text().splitlines()[0]
+
+
+def test_wall_friction_not_below_phi_is_refused(case_file, tmp_path):
+    r = cli("run", case_file(model={"kind": "2d"}), "--out", tmp_path / "o")
+    assert r.returncode == 2
+    assert "wall_friction = 30 deg is not < [material] phi = 30 deg" in r.stderr
+    assert not (tmp_path / "o").exists()
+
+
+def test_mesh_command(case_file, tmp_path):
+    out = tmp_path / "m" / "w.msh"
+    r = cli("mesh", case_file(), "-o", out, "--half", "--h", "0.5")
+    assert r.returncode == 0 and out.is_file()
+    assert "boundaries wall, outlet, surface, axis" in r.stderr
+    r = cli("mesh", case_file(), "-o", out)
+    assert r.returncode == 2 and "exists" in r.stderr
+    r = cli("mesh", case_file(), "-o", tmp_path / "w.vtu")
+    assert r.returncode == 2 and "does not end in .msh" in r.stderr
+
+
+def test_regularising_cohesion_barely_moves_the_wall_pressure(monkeypatch):
+    """Halving COHESION_2D (1e-3 -> 5e-4 gamma z1) changes sigma_n away from the outlet
+    corner (z_bar > 1.2) by 6-8e-4 relative (measured); the effect is linear in c, so
+    the whole regularisation is worth ~1.5e-3. Bar: 2e-3 for the halving."""
+    import fem_hopper.model2d as m2
+    case = case_from_dict({
+        "hopper": {"theta_w": 30.0, "wall_friction": 20.0, "z1": 1.0, "z2": 5.0},
+        "material": {"E": 1.0, "nu": 1 / 3, "phi": 30.0, "psi": 0.0, "c": 0.0, "gamma": 1.0},
+        "discharge": {"u1_bar_max": 2.0, "steps": 8, "record": [2.0]}, "model": {"kind": "2d"}})
+    runs = []
+    for c in (1e-3, 5e-4):
+        monkeypatch.setattr(m2, "COHESION_2D", c)
+        runs.append([s for s, r, _ in run_increments(m2.WedgeFE(case, h=0.2),
+                                                     loading_programme(case)) if r])
+    for a, b in zip(*runs):
+        sel = a.z_bar > 1.2
+        diff = np.abs(a.sigma_n_bar[sel] - b.sigma_n_bar[sel]).max()
+        assert diff <= 2e-3 * np.abs(b.sigma_n_bar[sel]).max()
+        assert diff > 0   # it does act
