@@ -59,9 +59,10 @@ class PlaneStrainFE:
         self.BtW = (self.B * self.dx[..., None, None]).reshape(
             self.dx.shape[0], -1, self.B.shape[-1]).transpose(0, 2, 1)     # (e, i, q*3)
         self.dofs = b.element_dofs.T                                        # (e, i)
+        self._V = V
+        self.xq = np.asarray(b.global_coordinates())                       # (2, e, q)
         # gravity b = (0, -1) per unit load
-        self.weight = np.bincount(self.dofs.ravel(), np.einsum(
-            "eqi,eq->ei", -V[1], self.dx).ravel(), minlength=b.N)
+        self.weight = self.body_force(lambda x, z: (0.0 * x, -1.0 + 0.0 * z))
         rows = np.repeat(self.dofs, self.dofs.shape[1], axis=1).ravel()
         cols = np.tile(self.dofs, (1, self.dofs.shape[1])).ravel()
         pattern = sp.csr_matrix((np.arange(rows.size) + 1.0, (rows, cols)), shape=(b.N, b.N))
@@ -71,6 +72,13 @@ class PlaneStrainFE:
         self._csr = pattern
         self._slot = np.asarray(pattern[rows, cols]).ravel().astype(int)
         self.nqp = self.dx.size
+
+    def body_force(self, fun):
+        """Load vector of the body force ``fun(x, z) -> (b_x, b_z)`` (per unit volume)."""
+        bx, bz = fun(self.xq[0], self.xq[1])
+        f = np.einsum("eqi,eq->ei", self._V[0], bx * self.dx) + \
+            np.einsum("eqi,eq->ei", self._V[1], bz * self.dx)
+        return np.bincount(self.dofs.ravel(), f.ravel(), minlength=self.basis.N)
 
     def strains(self, u):
         e = np.einsum("eqai,ei->eqa", self.B, u[self.dofs]).reshape(-1, 3)

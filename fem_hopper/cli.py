@@ -232,7 +232,7 @@ def build_parser():
     v.add_argument("--quick", action="store_true",
                    help="two paper cases instead of six (the CI subset)")
     v.add_argument("--only", help="comma-separated subset of: constitutive, elastic, "
-                   "plastic, newton, dilatancy, paper")
+                   "plastic, newton, dilatancy, paper, plane2d")
     v.add_argument("--verification-dir", help="folder with thresholds.toml and cases/ "
                    "(default: the project's verification/)")
     v.add_argument("--force", action="store_true", help="overwrite a non-empty --out")

@@ -88,3 +88,20 @@ def newton_sequences(sequences, path):
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
+
+
+def prandtl(curves, path):
+    """Footing pressure against settlement for each mesh, with (2 + pi) c."""
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    for n, q in curves.items():
+        d, p = np.array(q).T
+        ax.plot(d, p, "o-", ms=3, label=f"{n[0]} x {n[1]} cells (final {p[-1]:.4f})")
+    ax.axhline(2 + np.pi, color="k", ls="--", label="Prandtl (2 + pi) c = 5.1416")
+    ax.set_xlabel("footing settlement / half-width")
+    ax.set_ylabel("q / c")
+    ax.set_title("smooth strip footing, phi = 0, psi = 0 (isochoric flow): no locking")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)

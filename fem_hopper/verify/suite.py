@@ -4,7 +4,7 @@ Example
 -------
 >>> from fem_hopper.verify.suite import CHECKS
 >>> CHECKS
-('constitutive', 'elastic', 'plastic', 'newton', 'dilatancy', 'paper')
+('constitutive', 'elastic', 'plastic', 'newton', 'dilatancy', 'paper', 'plane2d')
 """
 
 from __future__ import annotations
@@ -22,11 +22,12 @@ from .dilatancy import check_dilatancy
 from .elastic1d import check_elastic
 from .newton import check_newton
 from .paper import check_paper
+from .plane2d import check_plane2d
 from .plastic1d import check_plastic
 from .report import write_json, write_report
 from .rows import load_thresholds
 
-CHECKS = ("constitutive", "elastic", "plastic", "newton", "dilatancy", "paper")
+CHECKS = ("constitutive", "elastic", "plastic", "newton", "dilatancy", "paper", "plane2d")
 VERIFICATION_DIR = Path(__file__).resolve().parents[2] / "verification"
 
 
@@ -81,6 +82,10 @@ def run_suite(out, quick=False, verification_dir=VERIFICATION_DIR, checks=CHECKS
     if "paper" in checks:
         _say(quiet, "verify: 6 the paper's numbers (through the command line)")
         done.append(check_paper(thresholds, cases_dir, out / "paper_runs"))
+    if "plane2d" in checks:
+        _say(quiet, "verify: 7 2D assembly and wedge model")
+        done.append(check_plane2d(thresholds, quick,
+                                  lambda name, c: figures.prandtl(c, fig_dir / f"{name}.png")))
     rows = [r for rec in done for r in rec.rows]
     meta = {"quick": quick, "checks": list(checks), "cases": list(cases),
             "passed": all(r.passed for r in rows), "total_rows": len(rows),

@@ -1,0 +1,270 @@
+"""Check 7: the 2D plane-strain assembly against closed forms.
+
+* Patch test: a linear displacement on the boundary of a distorted square mesh
+  is reproduced exactly inside, with a homogeneous stress.
+* Manufactured solution: u_x = sin(pi x) sin(pi z), u_z = 0 on the unit square
+  with the body force that balances it; P2 errors in L2 (u) and of the stress,
+  with observed orders on three meshes (theory: 3 and 2).
+* Homogeneous plane-strain compression through the 2D assembly and the tensor
+  return map: lateral pressure P0 held by tractions, the top pushed down; the
+  vertical stress reaches the Mohr-Coulomb limit k P0 + 2 c sqrt(k) at every
+  quadrature point, and the platen reaction equals it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from skfem import ElementTriP2, ElementVector, FacetBasis, LinearForm, MeshTri
+
+from ..assembly2d import XX, ZZ, PlaneStrainFE
+from ..increments import Newton, sparse_correction
+from ..mohr_coulomb import MohrCoulomb
+from .common import observed_order
+from .rows import Recorder
+
+ELASTIC = MohrCoulomb(1.0, 0.3, 30.0, 0.0, 0.0)
+
+
+def square(n, distort=0.0):
+    """Unit-square triangles, n x n cells, interior vertices moved by ``distort`` h."""
+    m = MeshTri.init_tensor(np.linspace(0, 1, n + 1), np.linspace(0, 1, n + 1))
+    if distort:
+        p = m.p.copy()
+        inner = (p[0] > 1e-12) & (p[0] < 1 - 1e-12) & (p[1] > 1e-12) & (p[1] < 1 - 1e-12)
+        rng = np.random.default_rng(0)
+        p[:, inner] += distort / n * rng.uniform(-1, 1, size=(2, inner.sum()))
+        m = MeshTri(p, m.t)
+    return m
+
+
+class _Dirichlet:
+    """A PlaneStrainFE with some dofs prescribed (u1 times coef) and a fixed load."""
+
+    def __init__(self, fe, dofs, coef, load_vector):
+        self.fe, self.bottom, self.coef = fe, np.asarray(dofs), np.asarray(coef, float)
+        self.free = np.setdiff1d(np.arange(fe.ndofs), self.bottom)
+        self.weight = load_vector
+        self.ndofs = fe.ndofs
+
+    def evaluate(self, u, state, load):
+        R, K, trial = self.fe.evaluate(u, state, 0.0)
+        return R - load * self.weight, K, trial
+
+    def correction(self, K, R, dwb):
+        return sparse_correction(K, R, self.free, self.bottom, dwb)
+
+    def equations(self, R):
+        return R[self.free]
+
+    def prescribed(self, u1):
+        return u1 * self.coef
+
+
+def patch_test():
+    fe = PlaneStrainFE(square(4, distort=0.3), ELASTIC, plasticity=False)
+    A = np.array([[1.0e-3, 2.0e-4], [-3.0e-4, 5.0e-4]])
+    x = fe.basis.doflocs
+    # vector dofs interleave (u_x, u_z); doflocs gives each dof's point
+    exact = np.where(np.arange(fe.ndofs) % 2 == 0, (A @ x)[0], (A @ x)[1])
+    bnd = fe.basis.get_dofs().flatten()
+    model = _Dirichlet(fe, bnd, exact[bnd], np.zeros(fe.ndofs))
+    u, trial, *_ = Newton(model, 1e-12, 5).solve(np.zeros(fe.ndofs), fe.initial_state(),
+                                                 0.0, 1.0)
+    sig = trial["sigma"]
+    return float(np.abs(u - exact).max() / np.abs(exact).max()), \
+        float(np.abs(sig - sig.mean(axis=0)).max() / np.abs(sig).max())
+
+
+def manufactured(n):
+    """Max-free L2 errors of u and of the stress for the manufactured solution."""
+    fe = PlaneStrainFE(square(n), ELASTIC, plasticity=False)
+    a, lam, G = math.pi, ELASTIC.lam, ELASTIC.G
+
+    def u_exact(x, z):
+        return np.sin(a * x) * np.sin(a * z), 0.0 * x
+
+    def body(x, z):
+        return (a * a * (lam + 3 * G) * np.sin(a * x) * np.sin(a * z),
+                -a * a * (lam + G) * np.cos(a * x) * np.cos(a * z))
+
+    f = fe.body_force(body)
+    bnd = fe.basis.get_dofs().flatten()
+    model = _Dirichlet(fe, bnd, np.zeros(bnd.size), f)
+    u, trial, *_ = Newton(model, 1e-12, 5).solve(np.zeros(fe.ndofs), fe.initial_state(),
+                                                 1.0, 0.0)
+    xq, zq = fe.xq
+    uq = np.einsum("ceqi,ei->ceq", fe._V, u[fe.dofs])
+    ux, uz = u_exact(xq, zq)
+    err_u = np.sqrt(np.sum(((uq[0] - ux) ** 2 + (uq[1] - uz) ** 2) * fe.dx))
+    norm_u = np.sqrt(np.sum((ux ** 2 + uz ** 2) * fe.dx))
+    # exact stresses, compression positive (eps = -sym grad u)
+    exx = -a * np.cos(a * xq) * np.sin(a * zq)
+    gxz = -a * np.sin(a * xq) * np.cos(a * zq)
+    sxx, szz, sxz = (lam + 2 * G) * exx, lam * exx, G * gxz
+    sig = trial["sigma"].reshape(xq.shape + (3, 3))
+    d = (sig[..., XX, XX] - sxx) ** 2 + (sig[..., ZZ, ZZ] - szz) ** 2 + \
+        2 * (sig[..., XX, ZZ] - sxz) ** 2
+    err_s = np.sqrt(np.sum(d * fe.dx))
+    norm_s = np.sqrt(np.sum((sxx ** 2 + szz ** 2 + 2 * sxz ** 2) * fe.dx))
+    return err_u / norm_u, err_s / norm_s
+
+
+def compression(mat, p0=1.0, n=3):
+    """Plane-strain compression of the unit square to the limit; (sigma_zz, reaction)."""
+    fe = PlaneStrainFE(square(n, distort=0.2), mat, plasticity=True)
+    m = fe.mesh
+    vb = FacetBasis(m, ElementVector(ElementTriP2()),
+                    facets=m.facets_satisfying(lambda x: np.isclose(x[0], 0) | np.isclose(x[0], 1)))
+
+    @LinearForm
+    def lateral(v, w):
+        # pressure p0 pushing inward on x = 0 and x = 1 (traction -p0 n)
+        return -p0 * (v[0] * w.n[0] + v[1] * w.n[1])
+
+    f = lateral.assemble(vb)
+    d = fe.basis.get_dofs
+    top = d(lambda x: np.isclose(x[1], 1)).nodal["u^2"]
+    top = np.concatenate([top, d(lambda x: np.isclose(x[1], 1)).facet["u^2"]])
+    bot = np.concatenate([d(lambda x: np.isclose(x[1], 0)).nodal["u^2"],
+                          d(lambda x: np.isclose(x[1], 0)).facet["u^2"]])
+    loc = fe.basis.doflocs
+    at0 = np.flatnonzero(np.isclose(loc[0], 0) & np.isclose(loc[1], 0))
+    corner = at0[at0 % 2 == 0]   # u_x of the (0, 0) vertex: no rigid translation
+    dofs = np.concatenate([top, bot, corner])
+    coef = np.concatenate([-np.ones(top.size), np.zeros(bot.size + corner.size)])
+    model = _Dirichlet(fe, dofs, coef, f)
+    newton = Newton(model, 1e-12, 30)
+    u, state = np.zeros(fe.ndofs), fe.initial_state()
+    e_iso = p0 / (3 * mat.lam + 2 * mat.G)
+    # first the isotropic state (lateral pressure and the matching platen strain),
+    # then the platen pushed well past yield
+    for u1 in np.r_[e_iso, np.linspace(e_iso, e_iso + 10 * p0 / mat.E, 21)[1:]]:
+        u, trial, *_ = newton.solve(u, state, 1.0, u1)
+        state = {"eps_p": trial["eps_p"], "region": trial["region"]}
+    R, _, _ = model.evaluate(u, state, 1.0)
+    return trial["sigma"], float(-R[top].sum())
+
+
+def check_plane2d(thresholds, quick=False, figure=None):
+    rec = Recorder("7 2D plane-strain assembly and wedge model", thresholds)
+    eu, es = patch_test()
+    rec.add("patch test, distorted mesh", "max error of u (linear field)", eu, 0.0,
+            "plane2d.patch", error=eu)
+    rec.add("patch test, distorted mesh", "stress spread (homogeneous field)", es, 0.0,
+            "plane2d.patch", error=es)
+    ns = (4, 8, 16)
+    errs = [manufactured(n) for n in ns]
+    hs = [1.0 / n for n in ns]
+    for k, (name, key, order) in enumerate((("u, L2", "u", 3), ("stress, L2", "stress", 2))):
+        e = [x[k] for x in errs]
+        rec.add("manufactured solution", f"{name} relative error, h = 1/{ns[-1]}", e[-1], 0.0,
+                f"plane2d.mms_{key}_error", error=e[-1])
+        rec.add("manufactured solution", f"{name} observed order (P2 theory {order})",
+                observed_order(hs, e), float(order), f"plane2d.mms_{key}_order")
+    for label, mat in (("cohesionless", MohrCoulomb(1000.0, 0.3, 30.0, 0.0, 0.0)),
+                       ("c = 0.2", MohrCoulomb(1000.0, 0.3, 30.0, 0.0, 0.2))):
+        sig, reaction = compression(mat)
+        limit = mat.k * 1.0 + 2 * mat.c * math.sqrt(mat.k)
+        dev = float(np.abs(sig[:, ZZ, ZZ] - limit).max())
+        rec.add(f"plane-strain compression, {label}", "max |sigma_zz - (k P0 + 2c sqrt k)| "
+                "over the quadrature points", dev, 0.0, "plane2d.limit", error=dev / limit)
+        rec.add(f"plane-strain compression, {label}", "platen reaction / width", reaction,
+                limit, "plane2d.limit")
+    if quick:
+        rec.notes.append("quick mode: the Prandtl footing and the wedge mesh-convergence "
+                         "study run in the full suite only")
+        return rec
+    curves = {}
+    for n in ((16, 11), (32, 22)):
+        q = prandtl(*n)
+        curves[n] = q
+        rec.add(f"Prandtl strip footing, {n[0]} x {n[1]} cells",
+                "limit pressure q/c (exact 2 + pi)", q[-1][1], 2 + math.pi,
+                "plane2d.prandtl_coarse" if n[0] == 16 else "plane2d.prandtl")
+    if figure is not None:
+        figure("prandtl", curves)
+        rec.figures.append("prandtl.png")
+    for label, (e0, e1, p) in wedge_convergence().items():
+        rec.add("wedge wall pressure, h = 0.4, 0.2 against 0.1", f"sigma_n difference, "
+                f"h = 0.2, {label} (z_bar in [1.2, 4.8])", e1, 0.0, "plane2d.wedge_error",
+                error=e1)
+        rec.add("wedge wall pressure, h = 0.4, 0.2 against 0.1", f"sigma_n observed order, "
+                f"{label}", p, 0.0, "plane2d.wedge_order")
+    return rec
+
+
+def graded(n, a, b, towards, ratio=6.0):
+    """n + 1 points on [a, b], cells shrinking geometrically towards ``towards`` (a or b)."""
+    r = ratio ** (1.0 / max(n - 1, 1))
+    d = r ** np.arange(n)
+    t = np.r_[0.0, np.cumsum(d)] / d.sum()
+    return a + (b - a) * (1 - t[::-1]) if towards == b else a + (b - a) * t
+
+
+def footing_mesh(nx=20, nz=14, half_width=1.0, width=5.0, depth=4.0):
+    """Half of a strip footing problem, refined towards the footing edge (x = b, z = 0)."""
+    n1 = nx // 2
+    x = np.unique(np.r_[graded(n1, 0.0, half_width, half_width, 3.0),
+                        half_width + graded(nx - n1, 0.0, width - half_width, 0.0, 8.0)])
+    z = graded(nz, -depth, 0.0, 0.0, 8.0)
+    return MeshTri.init_tensor(x, z)
+
+
+def prandtl(nx=32, nz=22, target=0.1, steps=20):
+    """Pressure-settlement of a smooth rigid strip footing on a weightless phi = 0 soil.
+
+    The exact (Prandtl) limit is (2 + pi) c. phi = 1e-3 deg stands for 0 (the
+    return map needs phi > 0) and psi = 0, so the plastic flow is isochoric: the
+    locking test of the elements. Half model (x >= 0, footing half-width b = 1,
+    domain 5 b wide and 4 b deep), E = 1000 c. Returns [(settlement, q/c)].
+    """
+    c = 1.0
+    mat = MohrCoulomb(1000.0, 0.3, 1e-3, 0.0, c)
+    fe = PlaneStrainFE(footing_mesh(nx, nz), mat, plasticity=True)
+    loc = fe.basis.doflocs
+    ux, uz = np.arange(0, fe.ndofs, 2), np.arange(1, fe.ndofs, 2)
+    sides = ux[np.isclose(loc[0, ux], 0) | np.isclose(loc[0, ux], loc[0].max())]
+    bottom = np.r_[ux[np.isclose(loc[1, ux], loc[1].min())],
+                   uz[np.isclose(loc[1, uz], loc[1].min())]]
+    foot = uz[np.isclose(loc[1, uz], 0.0) & (loc[0, uz] <= 1.0 + 1e-9)]
+    dofs = np.unique(np.r_[sides, bottom, foot])
+    model = _Dirichlet(fe, dofs, np.where(np.isin(dofs, foot), -1.0, 0.0), np.zeros(fe.ndofs))
+    newton = Newton(model, 1e-10, 40)
+    u, state, out = np.zeros(fe.ndofs), fe.initial_state(), []
+    for d in np.linspace(0, target, steps + 1)[1:]:
+        u, trial, *_ = newton.solve(u, state, 0.0, d)
+        state = {"eps_p": trial["eps_p"], "region": trial["region"]}
+        R, _, _ = model.evaluate(u, state, 0.0)
+        out.append((float(d), float(-R[foot].sum()) / c))   # half footing of b = 1
+    return out
+
+
+def wedge_convergence(hs=(0.4, 0.2, 0.1), u1=2.0):
+    """sigma_n along the wall of the example wedge (theta_w = 30, N = 5, mu = 20,
+    phi = 30 deg, half model) on three meshes, at the end of filling and at u1_bar.
+
+    Returns {state: (e_coarse, e_medium, order)}: differences from the finest mesh
+    in the max norm over z_bar in [1.2, 4.8] (the outlet corner is singular), and
+    the order p from e_coarse/e_medium = 2^p + 1 (the finest mesh as reference).
+    """
+    from ..case import case_from_dict
+    from ..increments import loading_programme, run_increments
+    from ..model2d import WedgeFE
+    case = case_from_dict({
+        "hopper": {"theta_w": 30.0, "wall_friction": 20.0, "z1": 1.0, "z2": 5.0},
+        "material": {"E": 1.0, "nu": 1 / 3, "phi": 30.0, "psi": 0.0, "c": 0.0, "gamma": 1.0},
+        "discharge": {"u1_bar_max": u1, "steps": 8, "record": [u1]}, "model": {"kind": "2d"}})
+    z = np.linspace(1.2, 4.8, 181)
+    curves = []
+    for h in hs:
+        states = [s for s, r, _ in run_increments(WedgeFE(case, h=h), loading_programme(case))
+                  if r]
+        curves.append([np.interp(z, s.z_bar, s.sigma_n_bar) for s in states])
+    out = {}
+    for i, label in enumerate(("filling", f"u1_bar = {u1:g}")):
+        ref = curves[-1][i]
+        e = [float(np.abs(c[i] - ref).max() / np.abs(ref).max()) for c in curves[:-1]]
+        out[label] = (e[0], e[1], math.log2(max(e[0] / e[1] - 1.0, 1e-300)))
+    return out
