@@ -103,27 +103,38 @@ class PlaneStrainFE:
         return R, K, dict(new, sigma=sig)
 
     def _projector(self):
-        """L2 projection of quadrature values onto the scalar P2 space (factorised once)."""
+        """L2 projection of quadrature values onto continuous P1 (factorised once).
+
+        P1, not P2: the three quadrature points of the stresses integrate the P1
+        mass matrix and right-hand side exactly, whereas a P2 projection from
+        them is under-integrated (6 dofs per element from 3 values).
+        """
         if getattr(self, "_proj", None) is None:
-            from skfem import BilinearForm
+            from skfem import BilinearForm, ElementTriP1
 
             @BilinearForm
             def mass(u, v, _):
                 return u * v
 
-            sb = Basis(self.mesh, ElementTriP2(), intorder=INTORDER)
+            sb = Basis(self.mesh, ElementTriP1(), intorder=INTORDER)
             phi = np.stack([np.asarray(f[0]) for f in sb.basis], axis=-1)   # (e, q, i)
             self._proj = (sb, spla.splu(mass.assemble(sb).tocsc()),
                           phi * np.asarray(sb.dx)[..., None], sb.element_dofs.T)
         return self._proj
 
     def project(self, values):
-        """Nodal (scalar P2) values of quadrature-point ``values`` (n_qp, ...) ."""
+        """Values of quadrature-point ``values`` (n_qp, k) at the scalar P2 dof points.
+
+        The L2 projection onto continuous P1 gives the vertex values; an edge
+        midpoint takes the mean of its two vertices (exact for the P1 field).
+        """
         sb, lu, phidx, dofs = self._projector()
         ne, nq = self.dx.shape
         v = np.asarray(values).reshape(ne, nq, -1)
         rhs = np.stack([np.bincount(dofs.ravel(), np.einsum("eqi,eq->ei", phidx, v[..., k])
                                     .ravel(), minlength=sb.N) for k in range(v.shape[-1])],
                        axis=-1)
-        return lu.solve(rhs)
+        vert = lu.solve(rhs)
+        mid = 0.5 * (vert[self.mesh.facets[0]] + vert[self.mesh.facets[1]])
+        return np.vstack([vert, mid])
 

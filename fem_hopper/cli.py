@@ -1,4 +1,4 @@
-"""Command line: ``fem-hopper check | run | verify | mesh``.
+"""Command line: ``fem-hopper check | run | verify | mesh | compare``.
 
 Bad input is one line on stderr, ``error: ...``, exit status 2, no traceback,
 and nothing already written is touched. A run that fails or is interrupted
@@ -212,6 +212,31 @@ def cmd_mesh(args):
     return 0
 
 
+def cmd_compare(args):
+    from .compare import run_compare
+    from .output import prepare_out_dir
+    case = load_case(args.case)
+    ok, why = case.theory_validity()
+    if not ok:
+        return _err(f"{case.source}: slice theory invalid: {why}")
+    if case.surcharge != 0:
+        return _err(f"{case.source}: [hopper] surcharge = {case.surcharge:g} Pa: the models "
+                    "have a free surface (surcharge 0)")
+    if case.wall_friction >= case.phi:
+        return _err(f"{case.source}: [hopper] wall_friction = {case.wall_friction:g} deg is "
+                    f"not < [material] phi = {case.phi:g} deg (the 2D model needs it)")
+    problem = prepare_out_dir(args.out, args.force, own=("comparison.csv", "comparison.md"))
+    if problem:
+        return _err(problem)
+    if not args.quiet:
+        print("compare: running the theory, the 1D and the 2D model", file=sys.stderr)
+    table = run_compare(case, args.out)
+    if not args.quiet:
+        print(f"compare: {len(table)} states in {Path(args.out) / 'comparison.md'}",
+              file=sys.stderr)
+    return 0
+
+
 def build_parser():
     p = argparse.ArgumentParser(prog="fem-hopper", description=(
         "Wall pressure of a granular solid in a plane wedge hopper during filling and "
@@ -246,6 +271,12 @@ def build_parser():
     m.add_argument("--half", action="store_true", help="right half with a symmetry axis")
     m.add_argument("--force", action="store_true", help="overwrite an existing file")
     m.set_defaults(func=cmd_mesh)
+    c2 = sub.add_parser("compare", help="theory, 1D and 2D wall pressures on one case")
+    c2.add_argument("case")
+    c2.add_argument("--out", required=True, help="output folder (refused if not empty)")
+    c2.add_argument("--force", action="store_true", help="overwrite a non-empty --out")
+    c2.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    c2.set_defaults(func=cmd_compare)
     return p
 
 

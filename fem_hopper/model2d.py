@@ -62,6 +62,8 @@ APEX_STIFFNESS_2D = 1e-2
 # stress at one outlet depth; tests/test_model2d.py measures its effect on the
 # wall pressure (halving it changes sigma_n by < 1e-3 relative).
 COHESION_2D = 1e-3
+# the wall above this z_bar is clear of the outlet corner's singularity
+CORNER_Z_BAR = 1.2
 
 
 def _quiet_load(path):
@@ -255,18 +257,33 @@ class WedgeFE(PlaneStrainFE):
         right = self.wall_xz[0] > 0
         order = np.flatnonzero(right)[np.argsort(self.wall_xz[1, right])]
         w_nodes = self._wall_scalar[order]
-        sx, sy, sz, _, pl, ep = (nodal[w_nodes, k] for k in range(6))
-        zone = np.where(pl > 0.5, np.where(sx >= sz, "passive", "active"), "elastic")
+        sx, sy, sz, _, _, ep = (nodal[w_nodes, k] for k in range(6))
+        # zones from the nearest quadrature point: the projected plastic indicator
+        # oscillates between vertex and midpoint values
+        q = self._nearest_qp(order)
+        qs = sig[q]
+        zone = np.where(mat["region"][q] != 0,
+                        np.where(qs[:, XX, XX] >= qs[:, ZZ, ZZ], "passive", "active"), "elastic")
         z = self.wall_xz[1, order]
-        eta, xi = interfaces(z, zone)
+        # the outlet corner is a stress singularity and always plastic: stages and
+        # interfaces are read above it
+        away = z > CORNER_Z_BAR
+        eta, xi = interfaces(z[away], zone[away])
         pairs = self._wall_pairs[order]
         uz = np.where(pairs[:, 1] >= 0, u[np.maximum(pairs[:, 1], 0)], -u1)
         fields = self._fields(u, nodal, p_wall)
-        return State(step=step, stage=stage_of(zone, stage_filling), u1_bar=u1,
+        return State(step=step, stage=stage_of(zone[away], stage_filling), u1_bar=u1,
                      load_factor=load, z_bar=z, w_bar=-uz, sigma_z_bar=sz,
                      sigma_x_bar=sx, sigma_y_bar=sy, zone=zone, eta_bar=eta, xi_bar=xi,
                      iterations=iterations, residual=residual, plastic_strain=ep,
                      residuals=tuple(residuals), sigma_n_bar=p_wall[order], fields=fields)
+
+    def _nearest_qp(self, order):
+        if getattr(self, "_near", None) is None:
+            from scipy.spatial import cKDTree
+            tree = cKDTree(self.xq.reshape(2, -1).T)
+            self._near = tree.query(self.wall_xz.T)[1]
+        return self._near[order]
 
     def _fields(self, u, nodal, p_wall):
         """Vertex fields for the VTU (the P2 mesh's vertices, normalised units)."""

@@ -119,3 +119,20 @@ def write_plots(out, case, writer, model, reference=None):
     if states:
         plot_sigma_n(case, states, out / "sigma_n.png", model, reference)
     plot_history(writer.rows, out / "history.png", model)
+
+
+def plot_compare(case, z, sn, u1, path):
+    """The wall pressure of the three models at one state (2D corner zone shaded)."""
+    fig, ax = plt.subplots(figsize=(5.5, 6))
+    ax.axhspan(1.0, 1.2, color="0.85", lw=0, label="2D outlet corner (singular)")
+    for m, style in (("theory", "k-"), ("1d", "C0--"), ("2d", "C3-")):
+        ax.plot(sn[m], z, style, lw=1.5, label=m)
+    ax.set_xlabel("sigma_n_bar = sigma_n / (gamma z1)")
+    ax.set_ylabel("z_bar")
+    ax.set_title(f"wall pressure, u1_bar = {u1:.4g}\ntheta_w = {case.theta_w:g}, "
+                 f"mu = {case.wall_friction:g}, phi = {case.phi:g} deg")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -1,0 +1,143 @@
+"""``fem-hopper compare``: slice theory, 1D slice FE and 2D wedge FE on one case.
+
+Writes ``comparison.csv`` (z_bar and sigma_n_bar of each model at each recorded
+state, on a common grid), ``compare_NNNN.png`` (the three wall pressures per
+state), and ``comparison.md``: the differences (max, and at the peak) and how far
+the 2D stress departs from depending on z alone (the spread of sigma_z across
+the width, the width-mean of sigma_z against the slice's sigma_z, the shear on
+the axis). Normalised units, compression positive. The 2D outlet corner is a
+stress singularity: 2D differences are taken over z_bar > 1.2.
+"""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+
+from .case import with_overrides
+from .errors import SolverError
+from .increments import loading_programme, run_increments
+from .model1d import SliceFE
+from .model2d import CORNER_Z_BAR, WedgeFE
+from .theory_model import run_theory
+
+MODELS = ("theory", "1d", "2d")
+GRID = 201
+
+
+def _recorded(case, model):
+    """Recorded States of one model (end of filling first) and the failure, if any."""
+    if model == "theory":
+        rec = {0} | {i + 1 for i, u in enumerate(case.discharge_schedule())
+                     if case.is_recorded(float(u))}
+        return [s for s in run_theory(case) if s.step in rec], ""
+    fe = SliceFE(with_overrides(case, kind="1d")) if model == "1d" else \
+        WedgeFE(with_overrides(case, kind="2d"))
+    out = []
+    try:
+        for s, recorded, _ in run_increments(fe, loading_programme(case), case.tolerance,
+                                             case.max_iterations, case.max_cutbacks):
+            if recorded:
+                out.append(s)
+    except SolverError as exc:
+        return out, f"{exc} ({exc.where})"
+    return out, ""
+
+
+def width_profile(fields, levels):
+    """Across-width statistics of the 2D field at rows of vertices near ``levels``.
+
+    Returns rows (z_bar, mean sigma_zz over the width, (max - min)/mean of sigma_zz).
+    """
+    p = fields["points"]
+    szz = fields["point_data"]["stress"][:, 8]
+    zs = np.unique(np.round(p[:, 2], 10))
+    out = []
+    for lev in levels:
+        z = zs[np.argmin(np.abs(zs - lev))]
+        row = np.isclose(p[:, 2], z)
+        x, s = p[row, 0], szz[row]
+        o = np.argsort(x)
+        x, s = x[o], s[o]
+        mean = float(np.trapezoid(s, x) / (x[-1] - x[0])) if x[-1] > x[0] else float(s.mean())
+        out.append((float(z), mean, float((s.max() - s.min()) / abs(mean))))
+    return out
+
+
+def run_compare(case, out):
+    """Run the three models and write the comparison into ``out``; returns the table rows."""
+    from .plots import plot_compare
+    out = Path(out)
+    res = {m: _recorded(case, m) for m in MODELS}
+    n = min(len(res[m][0]) for m in MODELS)
+    z = np.linspace(1.0, case.N, GRID)
+    away = z > CORNER_Z_BAR
+    rows, table = [], []
+    for i in range(n):
+        st = {m: res[m][0][i] for m in MODELS}
+        sn = {m: np.interp(z, st[m].z_bar, st[m].wall_pressure(case.wall_factor))
+              for m in MODELS}
+        u1 = st["theory"].u1_bar
+        for j in range(GRID):
+            rows.append([i, u1, z[j]] + [sn[m][j] for m in MODELS])
+        table.append(_metrics(case, i, u1, z, away, sn, st))
+        plot_compare(case, z, sn, u1, out / f"compare_{i:04d}.png")
+    with open(out / "comparison.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["state", "u1_bar", "z_bar"] + [f"sigma_n_bar_{m}" for m in MODELS])
+        w.writerows(rows)
+    _write_md(case, out, table, {m: res[m][1] for m in MODELS})
+    return table
+
+
+def _metrics(case, i, u1, z, away, sn, st):
+    st2d, st1d = st["2d"], st["1d"]
+    th, d1, d2 = sn["theory"], sn["1d"], sn["2d"]
+    scale = np.abs(th).max()
+    k = {m: int(np.argmax(np.where(away, sn[m], -np.inf))) for m in MODELS}
+    levels = 1 + (case.N - 1) * np.array([0.25, 0.5, 0.75])
+    wp = width_profile(st2d.fields, levels)
+    sz1 = {round(lev, 6): float(np.interp(lev, st1d.z_bar, st1d.sigma_z_bar)) for lev in levels}
+    axis = st2d.fields["axis"]
+    return {
+        "state": i, "u1_bar": u1,
+        "max_1d_vs_theory": float(np.abs(d1 - th).max() / scale),
+        "max_2d_vs_theory": float(np.abs(d2 - th)[away].max() / scale),
+        "max_2d_vs_1d": float(np.abs(d2 - d1)[away].max() / np.abs(d1).max()),
+        "peak": {m: (float(sn[m][k[m]]), float(z[k[m]])) for m in MODELS},
+        "width": wp,
+        "axis_shear": float(np.abs(axis["tau_xz_bar"]).max()
+                            / max(np.abs(axis["sigma_z_bar"]).max(), 1e-300)),
+        "sigma_z_1d_at_levels": sz1,
+    }
+
+
+def _write_md(case, out, table, failures):
+    lines = [f"# Slice theory, 1D and 2D on {case.title or case.source}", "",
+             f"theta_w = {case.theta_w:g} deg, mu = {case.wall_friction:g} deg, "
+             f"phi = {case.phi:g} deg, nu = {case.nu:g}, N = {case.N:g}. Normalised units "
+             "(sigma_bar = sigma/(gamma z1)), compression positive. 2D differences and "
+             f"peaks over z_bar > {CORNER_Z_BAR:g}: the outlet corner is singular.", ""]
+    for m, why in failures.items():
+        if why:
+            lines += [f"**The {m} run stopped early**: {why}. Only the states it reached "
+                      "are compared.", ""]
+    lines += ["| state | u1_bar | 1D vs theory | 2D vs theory | 2D vs 1D | peak theory (z) "
+              "| peak 1D (z) | peak 2D (z) | 2D shear on axis / sigma_z |",
+              "|---|---|---|---|---|---|---|---|---|"]
+    for r in table:
+        pk = " | ".join(f"{r['peak'][m][0]:.4g} ({r['peak'][m][1]:.3g})" for m in MODELS)
+        lines.append(f"| {r['state']} | {r['u1_bar']:.4g} | {r['max_1d_vs_theory']:.2%} | "
+                     f"{r['max_2d_vs_theory']:.2%} | {r['max_2d_vs_1d']:.2%} | {pk} | "
+                     f"{r['axis_shear']:.3g} |")
+    lines += ["", "Differences: max over z of |a - b| / max |reference| (theory, or 1D).", "",
+              "## Does the 2D stress depend on z alone?", "",
+              "| state | z_bar | 2D width-mean sigma_zz | 1D sigma_z | 2D (max - min)/mean of "
+              "sigma_zz across the width |", "|---|---|---|---|---|"]
+    for r in table:
+        for (zl, mean, spread), s1 in zip(r["width"], r["sigma_z_1d_at_levels"].values()):
+            lines.append(f"| {r['state']} | {zl:.3g} | {mean:.4g} | {s1:.4g} | {spread:.2%} |")
+    lines.append("")
+    (out / "comparison.md").write_text("\n".join(lines))
