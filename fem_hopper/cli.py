@@ -134,18 +134,23 @@ def cmd_run(args):
     out = Path(args.out)
     writer = RunWriter(out, case, model)
     progress = Progress(args.quiet, total)
-    status, reason, where, code = "completed", "", "", 0
+    status, reason, where, code, kind = "completed", "", "", 0, ""
     try:
         for state, recorded, cuts in gen:
             writer.add(state, recorded, cuts)
             progress(state)
     except SolverError as exc:
-        status, reason, where, code = "failed", str(exc), exc.where, 1
+        status, reason, where, code, kind = "failed", str(exc), exc.where, 1, exc.kind
     except KeyboardInterrupt:
         status, reason, code = "interrupted", "interrupted by the user (Ctrl-C)", 130
         where = f"after step {writer.last.step}" if writer.last else "before the first step"
     results = key() if status == "completed" else {}
-    summary = writer.finish(status, reason, where, results)
+    extra = {"stopped_on": kind} if kind else None
+    if model == "2d":
+        from .model2d import COHESION_2D
+        extra = dict(extra or {}, cohesion_bar_used=case.c_bar if case.c_bar > 0
+                     else COHESION_2D)
+    summary = writer.finish(status, reason, where, results, extra)
     reference = None
     if model != "theory" and status == "completed" and case.theory_validity()[0]:
         from .slice_theory import SliceTheory

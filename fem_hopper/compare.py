@@ -116,16 +116,16 @@ def _metrics(case, i, u1, z, away, sn, st):
 
 def _write_md(case, out, table, failures):
     lines = [f"# Slice theory, 1D and 2D on {case.title or case.source}", "",
-             f"theta_w = {case.theta_w:g} deg, mu = {case.wall_friction:g} deg, "
+             (f"theta_w = {case.theta_w:g} deg, mu = {case.wall_friction:g} deg, "
              f"phi = {case.phi:g} deg, nu = {case.nu:g}, N = {case.N:g}. Normalised units "
              "(sigma_bar = sigma/(gamma z1)), compression positive. 2D differences and "
-             f"peaks over z_bar > {CORNER_Z_BAR:g}: the outlet corner is singular.", ""]
+             f"peaks over z_bar > {CORNER_Z_BAR:g}: the outlet corner is singular."), ""]
     for m, why in failures.items():
         if why:
-            lines += [f"**The {m} run stopped early**: {why}. Only the states it reached "
-                      "are compared.", ""]
-    lines += ["| state | u1_bar | 1D vs theory | 2D vs theory | 2D vs 1D | peak theory (z) "
-              "| peak 1D (z) | peak 2D (z) | 2D shear on axis / sigma_z |",
+            lines += [(f"**The {m} run stopped early**: {why}. Only the states it reached "
+                      "are compared."), ""]
+    lines += [("| state | u1_bar | 1D vs theory | 2D vs theory | 2D vs 1D | peak theory (z) "
+              "| peak 1D (z) | peak 2D (z) | 2D shear on axis / sigma_z |"),
               "|---|---|---|---|---|---|---|---|---|"]
     for r in table:
         pk = " | ".join(f"{r['peak'][m][0]:.4g} ({r['peak'][m][1]:.3g})" for m in MODELS)
@@ -134,8 +134,8 @@ def _write_md(case, out, table, failures):
                      f"{r['axis_shear']:.3g} |")
     lines += ["", "Differences: max over z of |a - b| / max |reference| (theory, or 1D).", "",
               "## Does the 2D stress depend on z alone?", "",
-              "| state | z_bar | 2D width-mean sigma_zz | 1D sigma_z | 2D (max - min)/mean of "
-              "sigma_zz across the width |", "|---|---|---|---|---|"]
+              ("| state | z_bar | 2D width-mean sigma_zz | 1D sigma_z | 2D (max - min)/mean of "
+              "sigma_zz across the width |"), "|---|---|---|---|---|"]
     for r in table:
         for (zl, mean, spread), s1 in zip(r["width"], r["sigma_z_1d_at_levels"].values()):
             lines.append(f"| {r['state']} | {zl:.3g} | {mean:.4g} | {s1:.4g} | {spread:.2%} |")

@@ -20,8 +20,13 @@ class SolverError(RuntimeError):
     ----------
     where : str
         The increment and load at which it stopped, for ``summary.json``.
+    kind : str
+        "mechanism" when the last attempt had reached equilibrium (residual
+        within tolerance) but its displacement correction would not settle, the
+        sign of a kinematically free (sliding) mode; "solver" otherwise.
     """
 
-    def __init__(self, message, where=""):
+    def __init__(self, message, where="", kind="solver"):
         super().__init__(message)
         self.where = where
+        self.kind = kind

@@ -30,6 +30,13 @@ import scipy.sparse.linalg as spla
 from .errors import SolverError
 
 
+# An increment whose residual ends within this factor of the tolerance while its
+# displacement correction will not settle has found equilibrium but not a unique
+# displacement: reported as a mechanism (a heuristic: a sliding mode makes the
+# tangent singular, and the corrections then wander along it).
+MECHANISM_FACTOR = 10.0
+
+
 @dataclass(frozen=True)
 class Target:
     load: float
@@ -91,6 +98,10 @@ class Newton:
                 raise _Diverged(f"diverging at iteration {it} (relative residual {res:.3g})")
             if res <= self.tol and _norm(dw) <= math.sqrt(self.tol) * max(_norm(w), 1e-300):
                 return w, trial, it, res, residuals
+        if residuals[-1] <= MECHANISM_FACTOR * self.tol:
+            raise _Diverged(f"equilibrium reached (relative residual {residuals[-1]:.3g}) but "
+                            f"the displacement correction did not settle in "
+                            f"{self.max_iterations} iterations: a mechanism", mechanism=True)
         raise _Diverged(f"no convergence in {self.max_iterations} iterations "
                         f"(relative residual {residuals[-1]:.3g})")
 
@@ -126,7 +137,9 @@ def sparse_correction(K, R, free, bottom, dwb):
 
 
 class _Diverged(Exception):
-    pass
+    def __init__(self, message, mechanism=False):
+        super().__init__(message)
+        self.mechanism = mechanism
 
 
 def _secant(w, last, dload, du1):
@@ -187,8 +200,8 @@ def run_increments(model, targets, tol=1e-10, max_iterations=25, max_cutbacks=10
                         f"increment to load {nl:.6g}, u1_bar {nu:.6g} failed after "
                         f"{max_cutbacks} cut-backs: {exc}",
                         where=f"step {step + 1}, from u1_bar {u1:.6g} (load {load:.6g}) "
-                              f"towards u1_bar {target.u1:.6g} (load {target.load:.6g})"
-                    ) from None
+                              f"towards u1_bar {target.u1:.6g} (load {target.load:.6g})",
+                        kind="mechanism" if exc.mechanism else "solver") from None
                 continue
             last = (w_new - w, nl - load, nu - u1)
             w, load, u1, done = w_new, nl, nu, frac

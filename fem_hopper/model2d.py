@@ -214,7 +214,8 @@ class WedgeFE(PlaneStrainFE):
         dw[self.bottom] = dwb
         rhs = -(self.P @ (R + K[:, self.bottom] @ dwb))
         Kr = (self.P @ K @ self.T).tocsc()
-        dw += self.T @ spla.spsolve(Kr, rhs)
+        # the symmetric-pattern ordering is ~3x faster than SuperLU's default here
+        dw += self.T @ spla.spsolve(Kr, rhs, permc_spec="MMD_AT_PLUS_A")
         return dw
 
     # -- wall values ---------------------------------------------------------

@@ -1,0 +1,89 @@
+"""Speed of the 2D wedge model (not a test).
+
+Seed-like case theta_w = 30 deg, N = 5, mu = 20 deg, phi = 30 deg (mu < phi so that
+fully mobilised friction has a static solution; the seed's mu = phi is refused by
+the 2D model), half meshes of about 2k, 8k and 30k P2 triangles. For each: the
+time per Newton iteration split into assembly, return mapping and linear solve,
+the iterations per increment, and (``--total``) the time for filling plus 100
+discharge increments to u1_bar = 4.
+
+    python benchmarks/bench_2d.py [--total] [--sizes 2000,8000,30000]
+"""
+
+import argparse
+import math
+import time
+from collections import defaultdict
+
+import numpy as np
+
+from fem_hopper.case import case_from_dict
+from fem_hopper.errors import SolverError
+from fem_hopper.increments import loading_programme, run_increments
+from fem_hopper.model2d import WedgeFE
+
+CLOCK = defaultdict(float)
+
+
+def timed(name, fun):
+    def wrapper(*args, **kwargs):
+        t0 = time.perf_counter()
+        try:
+            return fun(*args, **kwargs)
+        finally:
+            CLOCK[name] += time.perf_counter() - t0
+    return wrapper
+
+
+def case_for(steps):
+    return case_from_dict({
+        "hopper": {"theta_w": 30.0, "wall_friction": 20.0, "z1": 1.0, "z2": 5.0},
+        "material": {"E": 1.0, "nu": 1 / 3, "phi": 30.0, "psi": 0.0, "c": 0.0, "gamma": 1.0},
+        "discharge": {"u1_bar_max": 4.0, "steps": steps}, "model": {"kind": "2d"}})
+
+
+def h_for(triangles, case):
+    # a half mesh has 2 nx nz triangles, nx = width(mid)/h, nz = (z2 - z1)/h
+    width = 0.5 * (case.z1 + case.z2) * math.tan(math.radians(case.theta_w))
+    return math.sqrt(2 * width * (case.z2 - case.z1) / triangles)
+
+
+def bench(triangles, steps):
+    case = case_for(steps)
+    fe = WedgeFE(case, h=h_for(triangles, case))
+    fe.update = timed("return map", fe.update)
+    fe.correction = timed("linear solve", fe.correction)
+    evaluate = fe.evaluate
+    fe.evaluate = timed("evaluate", evaluate)
+    CLOCK.clear()
+    t0 = time.perf_counter()
+    its, status = [], "completed"
+    try:
+        for s, _, _ in run_increments(fe, loading_programme(case), case.tolerance,
+                                      case.max_iterations, case.max_cutbacks):
+            its.append(s.iterations)
+    except SolverError as exc:
+        status = f"stopped ({exc.kind}) at u1_bar {exc.where}"
+    total = time.perf_counter() - t0
+    n_eval = max(1, sum(its))
+    assembly = CLOCK["evaluate"] - CLOCK["return map"]
+    print(f"{len(fe.mesh.t.T)} triangles, {fe.ndofs} dofs, {fe.nqp} quadrature points: "
+          f"{len(its)} increments, {status}")
+    print(f"  per Newton iteration: assembly {assembly / n_eval * 1e3:.1f} ms, return map "
+          f"{CLOCK['return map'] / n_eval * 1e3:.1f} ms, linear solve "
+          f"{CLOCK['linear solve'] / n_eval * 1e3:.1f} ms (evaluations include line search)")
+    print(f"  iterations per increment: mean {np.mean(its):.2f}, max {max(its)}; "
+          f"total {total:.1f} s")
+
+
+def main():
+    p = argparse.ArgumentParser()
+    p.add_argument("--total", action="store_true", help="filling + 100 discharge increments")
+    p.add_argument("--sizes", default="2000,8000,30000")
+    args = p.parse_args()
+    for n in (int(x) for x in args.sizes.split(",")):
+        bench(n, 100 if args.total else 4)
+
+
+if __name__ == "__main__":
+    main()
