@@ -46,6 +46,12 @@ def _recorded(case, model):
     return out, ""
 
 
+def _on_grid(z, zs, values):
+    """Linear interpolation at z of the finite values (the 2D corner point has none)."""
+    ok = np.isfinite(values)
+    return np.interp(z, zs[ok], values[ok])
+
+
 def width_profile(fields, levels):
     """Across-width statistics of the 2D field at rows of vertices near ``levels``.
 
@@ -72,12 +78,15 @@ def run_compare(case, out):
     out = Path(out)
     res = {m: _recorded(case, m) for m in MODELS}
     n = min(len(res[m][0]) for m in MODELS)
-    z = np.linspace(1.0, case.N, GRID)
-    away = z > CORNER_Z_BAR
     rows, table = [], []
     for i in range(n):
         st = {m: res[m][0][i] for m in MODELS}
-        sn = {m: np.interp(z, st[m].z_bar, st[m].wall_pressure(case.wall_factor))
+        # the grid spans what every model covers (the 1D FE's values are at its
+        # quadrature points, inside [1, N]): no extrapolation
+        z = np.linspace(max(st[m].z_bar[0] for m in MODELS),
+                        min(st[m].z_bar[-1] for m in MODELS), GRID)
+        away = z > CORNER_Z_BAR
+        sn = {m: _on_grid(z, st[m].z_bar, st[m].wall_pressure(case.wall_factor))
               for m in MODELS}
         u1 = st["theory"].u1_bar
         for j in range(GRID):

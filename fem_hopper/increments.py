@@ -29,7 +29,6 @@ import scipy.sparse.linalg as spla
 
 from .errors import SolverError
 
-
 # An increment whose residual ends within this factor of the tolerance while its
 # displacement correction will not settle has found equilibrium but not a unique
 # displacement: reported as a mechanism (a heuristic: a sliding mode makes the

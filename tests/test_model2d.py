@@ -126,3 +126,30 @@ def test_regularising_cohesion_barely_moves_the_wall_pressure(monkeypatch):
         diff = np.abs(a.sigma_n_bar[sel] - b.sigma_n_bar[sel]).max()
         assert diff <= 2e-3 * np.abs(b.sigma_n_bar[sel]).max()
         assert diff > 0   # it does act
+
+
+def test_compare_writes_the_three_models_side_by_side(case_file, tmp_path):
+    import csv
+    out = tmp_path / "cmp"
+    case = case_file(hopper={"wall_friction": 20.0, "z2": 3.0},
+                     discharge={"u1_bar_max": 1.0, "steps": 4, "record": [1.0]},
+                     model={"kind": "2d", "elements": 100})
+    r = cli("compare", case, "--out", out, "--quiet")
+    assert r.returncode == 0, r.stderr
+    rows = list(csv.DictReader(open(out / "comparison.csv")))
+    assert {row["state"] for row in rows} == {"0", "1"}
+    # the 1D FE against the theory at the same points: the 1D model's own accuracy
+    # (100 P2 elements on N = 3: <= 1e-2, check 3 of the verification is far tighter)
+    th = np.array([float(x["sigma_n_bar_theory"]) for x in rows])
+    d1 = np.array([float(x["sigma_n_bar_1d"]) for x in rows])
+    assert np.abs(d1 - th).max() <= 1e-2 * np.abs(th).max()
+    assert all(np.isfinite(float(x["sigma_n_bar_2d"])) for x in rows)
+    md = (out / "comparison.md").read_text()
+    assert "Does the 2D stress depend on z alone?" in md
+    assert (out / "compare_0001.png").stat().st_size > 1000
+
+
+def test_compare_refuses_an_invalid_theory_case(case_file, tmp_path):
+    r = cli("compare", case_file(material={"nu": 0.2}), "--out", tmp_path / "c")
+    assert r.returncode == 2 and "slice theory invalid" in r.stderr
+    assert not (tmp_path / "c").exists()
