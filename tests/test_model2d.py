@@ -136,7 +136,8 @@ def test_compare_writes_the_three_models_side_by_side(case_file, tmp_path):
                      model={"kind": "2d", "elements": 100})
     r = cli("compare", case, "--out", out, "--quiet")
     assert r.returncode == 0, r.stderr
-    rows = list(csv.DictReader(open(out / "comparison.csv")))
+    with open(out / "comparison.csv") as f:
+        rows = list(csv.DictReader(f))
     assert {row["state"] for row in rows} == {"0", "1"}
     # the 1D FE against the theory at the same points: the 1D model's own accuracy
     # (100 P2 elements on N = 3: <= 1e-2, check 3 of the verification is far tighter)
