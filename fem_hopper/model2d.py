@@ -273,6 +273,14 @@ class WedgeFE(PlaneStrainFE):
         pairs = self._wall_pairs[order]
         uz = np.where(pairs[:, 1] >= 0, u[np.maximum(pairs[:, 1], 0)], -u1)
         fields = self._fields(u, nodal, p_wall)
+        ne, nq = self.dx.shape
+        reg = mat["region"].reshape(ne, nq)
+        passive = (sig[:, XX, XX] >= sig[:, ZZ, ZZ]).reshape(ne, nq)
+        # per triangle: the share of its quadrature points on the yield surface, signed
+        # + where the horizontal stress is the larger (passive), - where it is not
+        fields["cell_data"] = {
+            "plastic_fraction": (reg != 0).mean(axis=1),
+            "plastic_passive_fraction": ((reg != 0) & passive).mean(axis=1)}
         return State(step=step, stage=stage_of(zone[away], stage_filling), u1_bar=u1,
                      load_factor=load, z_bar=z, w_bar=-uz, sigma_z_bar=sz,
                      sigma_x_bar=sx, sigma_y_bar=sy, zone=zone, eta_bar=eta, xi_bar=xi,
@@ -293,7 +301,7 @@ class WedgeFE(PlaneStrainFE):
         vert = self._wall_scalar < nv   # scalar P2 dofs: vertices first
         sn[self._wall_scalar[vert]] = p_wall[vert]
         ux, uz = u[0:2 * nv:2], u[1:2 * nv:2]
-        sxx, syy, szz, sxz, pl, ep = (nodal[:nv, k] for k in range(6))
+        sxx, syy, szz, sxz, _, ep = (nodal[:nv, k] for k in range(6))
         tensor = np.zeros((nv, 9))
         tensor[:, 0], tensor[:, 4], tensor[:, 8] = sxx, syy, szz
         tensor[:, 2] = tensor[:, 6] = sxz
@@ -306,6 +314,6 @@ class WedgeFE(PlaneStrainFE):
                 "point_data": {"displacement": np.c_[ux, np.zeros(nv), uz],
                                "stress": tensor, "sigma_1": principal[:, 0],
                                "sigma_2": principal[:, 1], "sigma_3": principal[:, 2],
-                               "plastic": pl, "plastic_strain": ep},
+                               "plastic_strain": ep},
                 "axis": {"z_bar": self.mesh.p[1, order], "sigma_z_bar": szz[order],
                          "sigma_x_bar": sxx[order], "tau_xz_bar": sxz[order]}}

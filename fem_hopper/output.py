@@ -218,7 +218,7 @@ def _write_vtu_2d(path, case, fields):
     data = {}
     for name, v in fields["point_data"].items():
         v = np.asarray(v, dtype=float)
-        if name in ("plastic", "plastic_strain"):
+        if name == "plastic_strain":
             data[name] = v
             continue
         scale = dsc if name == "displacement" else sc
@@ -227,8 +227,9 @@ def _write_vtu_2d(path, case, fields):
     if "sigma_n_wall_bar" in fields:
         data["sigma_n_wall_bar"] = fields["sigma_n_wall_bar"]
         data["sigma_n_wall"] = fields["sigma_n_wall_bar"] * sc
+    cells = {k: [np.asarray(v, dtype=float)] for k, v in fields.get("cell_data", {}).items()}
     meshio.write(str(path), meshio.Mesh(np.asarray(fields["points"]) * case.z1,
-                                        fields["cells"], point_data=data))
+                                        fields["cells"], point_data=data, cell_data=cells))
 
 
 def write_pvd(path, records):

@@ -8,6 +8,8 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
+from pathlib import Path
+
 import numpy as np
 
 ZONE_COLOURS = {"passive": "#f4c7c3", "active": "#c6dbef"}
@@ -112,8 +114,30 @@ def plot_history(rows, path, model):
     plt.close(fig)
 
 
+def plot_plastic_zone(vtu, path, state):
+    """The 2D plastic zone over the mesh (pyvista, off screen); False if it cannot render."""
+    try:
+        import pyvista as pv
+        from vtkmodules.vtkCommonCore import vtkObject
+        vtkObject.GlobalWarningDisplayOff()   # no "bad X server" noise on stderr
+        grid = pv.read(vtu)
+        p = pv.Plotter(off_screen=True, window_size=(520, 640))
+        p.add_mesh(grid, scalars="plastic_fraction", cmap="Reds", clim=(0, 1), show_edges=True,
+                   edge_color="gray", scalar_bar_args={"title": "plastic fraction"})
+        p.add_text(f"{state.stage}, u1_bar = {state.u1_bar:.4g}", font_size=10)
+        p.view_xz()
+        p.screenshot(str(path))
+        p.close()
+        return True
+    except Exception:  # noqa: BLE001 - no rendering backend: the VTU still has the field
+        return False
+
+
 def write_plots(out, case, writer, model, reference=None):
     states = writer.recorded_states
+    for (_, vtu), s in zip(writer.records, states):
+        if s.fields is not None:
+            plot_plastic_zone(out / vtu, out / f"plastic_{Path(vtu).stem[6:]}.png", s)
     for i, s in enumerate(states):
         plot_state(case, s, out / f"state_{i:04d}.png", model)
     if states:

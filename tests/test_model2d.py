@@ -81,9 +81,12 @@ def test_run_2d_writes_fields_that_pyvista_reads(case_file, tmp_path):
     r = cli("run", case, "--out", out, "--quiet")
     assert r.returncode == 0, r.stderr
     grid = pv.read(out / "fields" / "state_0001.vtu")
-    for name in ("displacement", "stress", "sigma_1", "sigma_3", "sigma_n_wall", "plastic",
-                 "plastic_strain"):
+    for name in ("displacement", "stress", "sigma_1", "sigma_3", "sigma_n_wall",
+                 "plastic_strain", "plastic_fraction"):
         assert name in grid.array_names
+    frac = np.asarray(grid.cell_data["plastic_fraction"])
+    assert frac.min() >= 0 and frac.max() <= 1 and frac.max() > 0
+    assert (out / "plastic_0001.png").stat().st_size > 5000
     assert grid.n_cells > 50
     assert (out / "axis.csv").read_text().startswith("step,u1_bar,z,z_bar,sigma_z")
     assert "sigma_n" in (out / "profiles.csv").read_text().splitlines()[0]
