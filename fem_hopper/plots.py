@@ -7,9 +7,9 @@ import math
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 from pathlib import Path
 
+import matplotlib.pyplot as plt
 import numpy as np
 
 ZONE_COLOURS = {"passive": "#f4c7c3", "active": "#c6dbef"}
