@@ -105,6 +105,13 @@ SCHEMA = {
                                ("theory: the paper's deformation-theory displacements "
                                 "in the plastic zones (psi = 0) instead of the flow rule")),
         "mesh": ("string", "", None, "2D: path of a gmsh mesh, relative to the case file"),
+        "wall_law": ("string", "full", None,
+                     "2D: full (friction fully mobilised against downward slip) | "
+                     "regularised (stick-slip Coulomb, tanh of the slip)"),
+        "slip_scale": ("number", 1e-2, _positive(),
+                       "2D: slip [w_bar units] over which regularised friction mobilises"),
+        "outlet": ("string", "smooth", None,
+                   "2D: smooth (u_x free on the gate) | fixed (u_x = 0 on the gate)"),
     },
     "solver": {
         "max_iterations": ("integer", 25, _at_least(1), "Newton iterations per increment"),
@@ -151,6 +158,9 @@ class Case:
     plasticity: bool = True
     deformation_theory: bool = False
     mesh: str = ""
+    outlet: str = "smooth"
+    wall_law: str = "full"
+    slip_scale: float = 1e-2
     max_iterations: int = 25
     tolerance: float = 1e-10
     max_cutbacks: int = 10
@@ -348,7 +358,8 @@ def case_from_dict(data, source="<dict>", base_dir=None):
         kind=mo["kind"], elements=mo["elements"], order=mo["order"],
         intorder=mo["intorder"], grading=float(mo["grading"]),
         plasticity=mo["plasticity"], deformation_theory=mo["deformation_theory"],
-        mesh=mesh,
+        mesh=mesh, outlet=mo["outlet"], wall_law=mo["wall_law"],
+        slip_scale=float(mo["slip_scale"]),
         max_iterations=s["max_iterations"], tolerance=float(s["tolerance"]),
         max_cutbacks=s["max_cutbacks"], apex_stiffness=float(s["apex_stiffness"]),
         source=source, raw=data)
@@ -369,6 +380,10 @@ def _cross_checks(source, h, m, d, mo, base_dir):
         _fail(source, f"[model] kind = {mo['kind']!r} is not one of {', '.join(MODEL_KINDS)}")
     if mo["order"] not in (1, 2):
         _fail(source, f"[model] order = {mo['order']!r} is not one of 1, 2")
+    if mo["wall_law"] not in ("full", "regularised"):
+        _fail(source, f"[model] wall_law = {mo['wall_law']!r} is not one of full, regularised")
+    if mo["outlet"] not in ("smooth", "fixed"):
+        _fail(source, f"[model] outlet = {mo['outlet']!r} is not one of smooth, fixed")
     if mo["deformation_theory"] and m["psi"] != 0:
         _fail(source, f"[model] deformation_theory = true needs [material] psi = 0 (the "
                       f"paper's deformation theory has no dilatancy), got psi = {m['psi']!r}")

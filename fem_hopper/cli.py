@@ -102,12 +102,13 @@ FRICTION_MARGIN = 4.0
 def _states_2d(case):
     from .increments import loading_programme, run_increments
     from .model2d import WedgeFE
-    if case.wall_friction >= case.phi:
+    if case.wall_friction >= case.phi and case.wall_law == "full":
         raise CaseError(
             f"{case.source}: [hopper] wall_friction = {case.wall_friction:g} deg is not < "
             f"[material] phi = {case.phi:g} deg: with fully mobilised wall friction the "
-            "wall is a failure plane and the 2D model has no static solution")
-    if case.wall_friction > case.phi - FRICTION_MARGIN:
+            "wall is a failure plane and the 2D model has no static solution (use "
+            "[model] wall_law = \"regularised\")")
+    if case.wall_friction > case.phi - FRICTION_MARGIN and case.wall_law == "full":
         print(f"warning: wall_friction = {case.wall_friction:g} deg is within "
               f"{FRICTION_MARGIN:g} deg of phi = {case.phi:g} deg: a static solution with "
               "fully mobilised friction may not exist", file=sys.stderr)

@@ -19,8 +19,9 @@ Boundary conditions
   (compressive) nodal force and acts upward along the wall: Coulomb friction
   fully mobilised against the downward slip. The wall normal reaction is
   recovered as a pressure sigma_n by the wall's boundary mass matrix.
-* outlet (z = z1): u_z = -u1 (0 while filling), u_x free (smooth gate); the
-  outlet-wall corner moves along the wall.
+* outlet (z = z1): u_z = -u1 (0 while filling), u_x free (smooth gate) or, with
+  ``[model] outlet = "fixed"``, u_x = 0; the outlet-wall corner moves along the
+  wall either way (no penetration wins there).
 * axis (half model): u_x = 0. Surface: traction free.
 
 Example
@@ -139,13 +140,13 @@ class WedgeFE(PlaneStrainFE):
                 presc.append(iz)
                 coef.append(-1.0)
                 constrained.add(iz)
-                if "axis" in names:
+                if "axis" in names or self.case.outlet == "fixed":
                     presc.append(ix)
                     coef.append(0.0)
                     constrained.add(ix)
             elif "wall" in names:
                 cols_T.append(([ix, iz], t))
-                rows_P.append(([ix, iz], t + self.tan_mu * n_out))
+                rows_P.append(([ix, iz], t))
                 wall_nodes.append((ix, iz, n_out))
                 constrained.update((ix, iz))
             elif "axis" in names:
@@ -173,6 +174,14 @@ class WedgeFE(PlaneStrainFE):
             v_P += list(d)
         self.T = sp.csr_matrix((v_T, (r_T, c_T)), shape=(N, nred))
         self.P = sp.csr_matrix((v_P, (r_P, c_P)), shape=(nred, N))
+        # wall tangents and outward normals as (N, n_wall) columns
+        nw = len(wall_nodes)
+        rows = np.ravel([[i, j] for i, j, _ in wall_nodes]) if nw else np.zeros(0, int)
+        cols = np.repeat(np.arange(nw), 2)
+        t_vals = np.ravel([t for (_, t) in cols_T]) if nw else np.zeros(0)
+        n_vals = np.ravel([n for _, _, n in wall_nodes]) if nw else np.zeros(0)
+        self.Tw = sp.csr_matrix((t_vals, (rows, cols)), shape=(N, nw))
+        self.Nw = sp.csr_matrix((n_vals, (rows, cols)), shape=(N, nw))
 
     def _wall_mass(self):
         """Boundary mass of the wall, to turn nodal normal reactions into pressure."""
@@ -205,6 +214,35 @@ class WedgeFE(PlaneStrainFE):
 
     def prescribed(self, u1):
         return u1 * self.coef
+
+    def friction(self, u_t):
+        """g and dg/du_t: the mobilised fraction of tan(mu) against the slip u_t (< 0 down).
+
+        "full": g = 1 (fully mobilised against downward slip, the slice theory's
+        assumption). "regularised": g = tanh(-u_t/delta), a stick-slip Coulomb
+        law that sticks where the material does not slide and reverses with the
+        slip; delta = ``[model] slip_scale`` in w_bar units.
+        """
+        if self.case.wall_law == "full":
+            return np.ones_like(u_t), np.zeros_like(u_t)
+        d = self.case.slip_scale
+        g = np.tanh(-u_t / d)
+        return g, -(1 - g * g) / d
+
+    def evaluate(self, u, state, load):
+        """R and K with the wall friction folded into the wall nodes' tangential rows.
+
+        The wall's tangential nodal force on the material is tan(mu) g times its
+        compressive normal one, -R . n: adding tan(mu) g (R . n) t to R makes the
+        tangential equation t . R = 0, and leaves R . n (the pressure) unchanged.
+        """
+        R, K, trial = super().evaluate(u, state, load)
+        g, dg = self.friction(self.Tw.T @ u)
+        rn = self.Nw.T @ R
+        R = R + self.Tw @ (self.tan_mu * g * rn)
+        K = K + self.Tw @ sp.diags(self.tan_mu * g) @ (self.Nw.T @ K) \
+            + self.Tw @ sp.diags(self.tan_mu * rn * dg) @ self.Tw.T
+        return R, K.tocsr(), trial
 
     def equations(self, R):
         return self.P @ R

@@ -26,6 +26,7 @@ RULES = [
     ({"model": {"elements": 0}}, "[model] elements = 0 is not >= 1"),
     ({"model": {"order": 3}}, "[model] order = 3 is not one of 1, 2"),
     ({"model": {"kind": "3d"}}, "[model] kind = '3d' is not one of theory, 1d, 2d"),
+    ({"model": {"outlet": "rough"}}, "[model] outlet = 'rough' is not one of smooth, fixed"),
     ({"discharge": {"u1_bar_max": 10.0, "record": [11.0]}},
      "[discharge] record value 11.0 is outside (0, u1_bar_max = 10]"),
     ({"discharge": {"record": [0.0]}}, "[discharge] record value 0.0 is outside (0, u1_bar_max"),

@@ -53,7 +53,8 @@ def test_wall_constraint_is_exact_and_friction_fully_mobilised():
     n = fe.wall_normals
     un = w[ix] * n[:, 0] + w[iz] * n[:, 1]
     assert np.abs(un).max() <= 1e-14 * np.abs(w).max()
-    R, _, _ = fe.evaluate(w, state, 1.0)
+    from fem_hopper.assembly2d import PlaneStrainFE
+    R, _, _ = PlaneStrainFE.evaluate(fe, w, state, 1.0)   # internal - gravity, no wall
     f_n = -(R[ix] * n[:, 0] + R[iz] * n[:, 1])        # compressive normal nodal force
     t = np.c_[-n[:, 1], n[:, 0]] * np.sign(n[:, 0])[:, None]   # up along the wall
     f_t = R[ix] * t[:, 0] + R[iz] * t[:, 1]
@@ -157,3 +158,44 @@ def test_compare_refuses_an_invalid_theory_case(case_file, tmp_path):
     r = cli("compare", case_file(material={"nu": 0.2}), "--out", tmp_path / "c")
     assert r.returncode == 2 and "slice theory invalid" in r.stderr
     assert not (tmp_path / "c").exists()
+
+
+def test_fixed_outlet_holds_the_gate_nodes():
+    smooth = WedgeFE(wedge_case(), h=0.5)
+    fixed = WedgeFE(wedge_case(outlet="fixed"), h=0.5)
+    extra = np.setdiff1d(fixed.bottom, smooth.bottom)
+    assert extra.size > 0 and np.all(extra % 2 == 0)        # only u_x dofs are added
+    assert np.all(fixed.prescribed(1.0)[np.isin(fixed.bottom, extra)] == 0.0)
+    loc = fixed.basis.doflocs[:, extra]
+    assert np.allclose(loc[1], 1.0)                          # all on the outlet
+
+
+def test_friction_tangent_matches_finite_differences():
+    """The wall rows of K (friction folded in) against central differences of R,
+    for both wall laws, on an elastic wedge at a random displacement. Bar 1e-6
+    relative: h = 1e-7 central differences of a smooth (tanh) law."""
+    for law in ("full", "regularised"):
+        fe = WedgeFE(wedge_case(plasticity=False, wall_law=law, slip_scale=0.05), h=0.6)
+        u = np.random.default_rng(1).normal(size=fe.ndofs) * 0.05
+        st = fe.initial_state()
+        R, K, _ = fe.evaluate(u, st, 1.0)
+        cols = fe.wall_nodes.ravel()[:6]
+        h = 1e-7
+        for j in cols:
+            e = np.zeros(fe.ndofs)
+            e[j] = h
+            fd = (fe.evaluate(u + e, st, 1.0)[0] - fe.evaluate(u - e, st, 1.0)[0]) / (2 * h)
+            col = K[:, j].toarray().ravel()
+            assert np.abs(fd - col).max() <= 1e-6 * np.abs(col).max(), (law, j)
+
+
+def test_regularised_friction_sticks_and_allows_mu_at_phi(case_file, tmp_path):
+    case = wedge_case(wall_law="regularised", slip_scale=0.05)
+    fe = WedgeFE(case, h=0.5)
+    g, _ = fe.friction(np.array([-1.0, 0.0, 1.0]))
+    np.testing.assert_allclose(g, [np.tanh(20.0), 0.0, -np.tanh(20.0)])
+    r = cli("run", case_file(hopper={"z2": 3.0}, model={"kind": "2d", "wall_law": "regularised"},
+                             discharge={"u1_bar_max": 0.2, "steps": 1}),
+            "--out", tmp_path / "o", "--quiet")
+    # mu = phi: refused with fully mobilised friction, and it converges with this law
+    assert r.returncode == 0, r.stderr
