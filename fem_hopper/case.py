@@ -106,8 +106,8 @@ SCHEMA = {
                                 "in the plastic zones (psi = 0) instead of the flow rule")),
         "mesh": ("string", "", None, "2D: path of a gmsh mesh, relative to the case file"),
         "wall_law": ("string", "full", None,
-                     "2D: full (friction fully mobilised against downward slip) | "
-                     "regularised (stick-slip Coulomb, tanh of the slip)"),
+                     ("2D: full (friction fully mobilised against downward slip) | "
+                     "regularised (stick-slip Coulomb, tanh of the slip)")),
         "slip_scale": ("number", 1e-2, _positive(),
                        "2D: slip [w_bar units] over which regularised friction mobilises"),
         "outlet": ("string", "smooth", None,

@@ -178,7 +178,7 @@ def test_friction_tangent_matches_finite_differences():
         fe = WedgeFE(wedge_case(plasticity=False, wall_law=law, slip_scale=0.05), h=0.6)
         u = np.random.default_rng(1).normal(size=fe.ndofs) * 0.05
         st = fe.initial_state()
-        R, K, _ = fe.evaluate(u, st, 1.0)
+        _R, K, _ = fe.evaluate(u, st, 1.0)
         cols = fe.wall_nodes.ravel()[:6]
         h = 1e-7
         for j in cols:
