@@ -120,6 +120,8 @@ SCHEMA = {
         "max_cutbacks": ("integer", 10, _nonneg(), "halvings of a failing increment"),
         "apex_stiffness": ("number", 1e-6, _open(0, 1),
                            "apex tangent as a fraction of the elastic one"),
+        "cohesion_2d": ("number", 1e-3, _open(0, 1),
+                        "2D: cohesion [gamma z1] given to a cohesionless material"),
     },
 }
 TOP_LEVEL = {"title": ("string", "", None, "free text")}
@@ -165,6 +167,7 @@ class Case:
     tolerance: float = 1e-10
     max_cutbacks: int = 10
     apex_stiffness: float = 1e-6
+    cohesion_2d: float = 1e-3
     source: str = field(default="<dict>", compare=False)
     raw: dict = field(default_factory=dict, compare=False, repr=False)
 
@@ -362,6 +365,7 @@ def case_from_dict(data, source="<dict>", base_dir=None):
         slip_scale=float(mo["slip_scale"]),
         max_iterations=s["max_iterations"], tolerance=float(s["tolerance"]),
         max_cutbacks=s["max_cutbacks"], apex_stiffness=float(s["apex_stiffness"]),
+        cohesion_2d=float(s["cohesion_2d"]),
         source=source, raw=data)
 
 

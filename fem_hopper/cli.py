@@ -149,8 +149,9 @@ def cmd_run(args):
     extra = {"stopped_on": kind} if kind else None
     if model == "2d":
         from .model2d import COHESION_2D
+        given = "cohesion_2d" in case.raw.get("solver", {})
         extra = dict(extra or {}, cohesion_bar_used=case.c_bar if case.c_bar > 0
-                     else COHESION_2D)
+                     else (case.cohesion_2d if given else COHESION_2D))
     summary = writer.finish(status, reason, where, results, extra)
     reference = None
     if model != "theory" and status == "completed" and case.theory_validity()[0]:

@@ -61,7 +61,9 @@ APEX_STIFFNESS_2D = 1e-2
 # runs away on fine meshes; a cohesion of 1e-3 gamma z1 lets those points stay
 # elastic on the way. It shifts the yield surface by 2 c cos(phi) ~ 2e-3 of the
 # stress at one outlet depth; tests/test_model2d.py measures its effect on the
-# wall pressure (halving it changes sigma_n by < 1e-3 relative).
+# wall pressure (halving it changes sigma_n by < 1e-3 relative). Finer meshes
+# need more: filling on h = 0.042 (8k triangles) converges with 3e-3, not 1e-3;
+# ``[solver] cohesion_2d`` sets it.
 COHESION_2D = 1e-3
 # the wall above this z_bar is clear of the outlet corner's singularity
 CORNER_Z_BAR = 1.2
@@ -100,7 +102,9 @@ class WedgeFE(PlaneStrainFE):
     def __init__(self, case, h=None, half=True):
         self.case = case
         given = "apex_stiffness" in (case.raw or {}).get("solver", {})
-        self.cohesion = case.c_bar if case.c_bar > 0 else COHESION_2D
+        given_c = "cohesion_2d" in (case.raw or {}).get("solver", {})
+        self.cohesion = case.c_bar if case.c_bar > 0 else (
+            case.cohesion_2d if given_c else COHESION_2D)
         material = MohrCoulomb(E=1.0, nu=case.nu, phi=case.phi, psi=case.psi, c=self.cohesion,
                                apex_stiffness=case.apex_stiffness if given
                                else APEX_STIFFNESS_2D)
