@@ -1,4 +1,4 @@
-"""Command line: ``fem-hopper check | run | verify | mesh | compare``.
+"""Command line: ``fem-hopper check | run | verify | mesh | compare | chart``.
 
 Bad input is one line on stderr, ``error: ...``, exit status 2, no traceback,
 and nothing already written is touched. A run that fails or is interrupted
@@ -9,6 +9,7 @@ why it stopped (exit 1, or 130 on Ctrl-C).
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from pathlib import Path
@@ -244,6 +245,28 @@ def cmd_compare(args):
     return 0
 
 
+def cmd_chart(args):
+    from .chart import load_sweep, run_chart, write_chart
+    from .output import prepare_out_dir
+    grid, nu = load_sweep(args.sweep)
+    if args.workers < 1:
+        return _err(f"--workers {args.workers} is not >= 1")
+    problem = prepare_out_dir(args.out, args.force, own=("chart.csv",))
+    if problem:
+        return _err(problem)
+    n = math.prod(len(v) for v in grid.values())
+    t0 = time.perf_counter()
+    if not args.quiet:
+        print(f"chart: {n} grid points on {args.workers} worker(s)", file=sys.stderr)
+    rows = run_chart(grid, nu, args.workers)
+    write_chart(rows, grid, args.out)
+    if not args.quiet:
+        valid = sum(r["valid"] for r in rows)
+        print(f"chart: {valid}/{n} points valid, {time.perf_counter() - t0:.1f} s, results in "
+              f"{Path(args.out) / 'chart.csv'}", file=sys.stderr)
+    return 0
+
+
 def build_parser():
     p = argparse.ArgumentParser(prog="fem-hopper", description=(
         "Wall pressure of a granular solid in a plane wedge hopper during filling and "
@@ -284,6 +307,13 @@ def build_parser():
     c2.add_argument("--force", action="store_true", help="overwrite a non-empty --out")
     c2.add_argument("--quiet", action="store_true", help="no progress on stderr")
     c2.set_defaults(func=cmd_compare)
+    ch = sub.add_parser("chart", help="slice-theory key results over a parameter grid")
+    ch.add_argument("sweep", help="sweep file ([sweep] theta_w, wall_friction, phi, N lists)")
+    ch.add_argument("--out", required=True, help="output folder (refused if not empty)")
+    ch.add_argument("--workers", type=int, default=1, help="local worker processes")
+    ch.add_argument("--force", action="store_true", help="overwrite a non-empty --out")
+    ch.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    ch.set_defaults(func=cmd_chart)
     return p
 
 

@@ -45,17 +45,17 @@ def run_theory(case, n=PROFILE_POINTS):
         yield state_of(theory, theory.snapshot(float(u1)), step, n)
 
 
-def _peak_of(theory, xi):
+def _peak_of(theory, xi, n=801):
     """Max over z of sigma_x in stage 2 at xi, and where (z, eta)."""
     eta = theory.eta_of_xi(xi)
     snap = theory._three_zone(xi, eta, float("nan"))
-    z = snap.points(801)
+    z = snap.points(n)
     sx = snap.evaluate(z)["sigma_x"]
     i = int(np.argmax(sx))
     return float(sx[i]), float(z[i])
 
 
-def key_results(case):
+def key_results(case, scan=161, points=801):
     """The theory's key results in normalised units (see ``README.md``).
 
     Returns a dict with eta at the end of filling, u1_bar at first passive yield
@@ -65,7 +65,7 @@ def key_results(case):
     """
     th = SliceTheory.from_case(case)
     wf = case.wall_factor
-    z = np.linspace(1.0, th.N, 801)
+    z = np.linspace(1.0, th.N, points)
     sx_pass = th.top.sigma_x(z)
     zi = z[:-1]  # sigma_n = 0 at the free surface: the local ratio is 0/0 there
     sx_pass_i = sx_pass[:-1]
@@ -74,14 +74,14 @@ def key_results(case):
     fill = th.snapshot(0.0)
     sx_fill = fill.evaluate(z)["sigma_x"]
     # stage 2 carries the peak: scan xi, then refine around the best grid point
-    xis = np.linspace(1.0, th.xi_fully_passive, 161)
-    peaks = [_peak_of(th, x) for x in xis[:-1]]
+    xis = np.linspace(1.0, th.xi_fully_passive, scan)
+    peaks = [_peak_of(th, x, points) for x in xis[:-1]]
     j = int(np.argmax([p[0] for p in peaks]))
     lo, hi = xis[max(j - 1, 0)], xis[min(j + 1, len(xis) - 2)]
-    best = minimize_scalar(lambda x: -_peak_of(th, x)[0], bounds=(lo, hi),
+    best = minimize_scalar(lambda x: -_peak_of(th, x, points)[0], bounds=(lo, hi),
                            method="bounded", options={"xatol": 1e-10})
     xi_peak = float(best.x) if -best.fun >= peaks[j][0] else float(xis[j])
-    sx_peak, z_peak = _peak_of(th, xi_peak)
+    sx_peak, z_peak = _peak_of(th, xi_peak, points)
     # local overpressure: max over the discharge of sigma_n(z)/sigma_n_passive(z);
     # it peaks at the outlet when the outlet first yields (xi -> 1)
     local = max(float(np.max(th.snapshot(u).evaluate(zi)["sigma_x"] / sx_pass_i))

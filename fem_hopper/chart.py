@@ -1,0 +1,162 @@
+"""``fem-hopper chart``: the slice theory over a grid of (theta_w, mu, phi, N).
+
+A sweep file (TOML) lists the grid; every point is a normalised case (gamma = E =
+z1 = 1) run through the theory's key results, in parallel local processes. Writes
+``chart.csv`` (one row a point; invalid points are kept, with the reason) and
+heat maps of the overpressure factors, the peak wall pressure over the filling
+maximum and over the EN 1991-4 discharge pressure, and the outlet displacement at
+which the switch starts.
+
+Example sweep::
+
+    [sweep]
+    theta_w = [15.0, 20.0, 25.0, 30.0]
+    wall_friction = [20.0, 25.0, 30.0]
+    phi = [30.0, 35.0]
+    N = [5.0, 15.0]
+    nu = 0.3333333333333333      # optional, default 1/3
+"""
+
+from __future__ import annotations
+
+import csv
+import itertools
+import math
+import tomllib
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+from .errors import CaseError, TheoryInvalidError
+
+AXES = ("theta_w", "wall_friction", "phi", "N")
+METRICS = ("overpressure_local", "overpressure_global", "peak_over_filling",
+           "peak_over_en_discharge", "u1_bar_switch")
+
+
+def load_sweep(path):
+    """The grid of a sweep file, validated: {axis: [values]} and nu."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise CaseError(f"{path}: no such sweep file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise CaseError(f"{path}: {exc}") from None
+    sweep = data.get("sweep")
+    if not isinstance(sweep, dict):
+        raise CaseError(f"{path}: needs a [sweep] table with {', '.join(AXES)}")
+    unknown = set(sweep) - set(AXES) - {"nu"}
+    if unknown:
+        raise CaseError(f"{path}: [sweep] unknown key '{sorted(unknown)[0]}' "
+                        f"(allowed: {', '.join(AXES)}, nu)")
+    grid = {}
+    for axis in AXES:
+        v = sweep.get(axis)
+        if not isinstance(v, list) or not v or not all(
+                isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
+            raise CaseError(f"{path}: [sweep] {axis} = {v!r} is not a non-empty list of numbers")
+        grid[axis] = [float(x) for x in v]
+    for axis, lo, hi in (("theta_w", 0, 90), ("wall_friction", 0, 90), ("phi", 0, 90)):
+        bad = [x for x in grid[axis] if not lo < x < hi and not (axis == "wall_friction"
+                                                                and x == 0)]
+        if bad:
+            raise CaseError(f"{path}: [sweep] {axis} value {bad[0]!r} is outside ({lo}, {hi})")
+    if any(x <= 1 for x in grid["N"]):
+        raise CaseError(f"{path}: [sweep] N value {min(grid['N'])!r} is not > 1")
+    nu = sweep.get("nu", 1 / 3)
+    if not isinstance(nu, (int, float)) or not -1 < nu < 0.5:
+        raise CaseError(f"{path}: [sweep] nu = {nu!r} is outside (-1, 0.5)")
+    return grid, float(nu)
+
+
+def point(args):
+    """Key results of one grid point (a dict); invalid points carry the reason."""
+    theta_w, mu, phi, N, nu = args
+    from .case import case_from_dict
+    from .en1991 import en_profiles
+    from .theory_model import key_results
+    row = dict(zip(AXES, (theta_w, mu, phi, N)), valid=False, reason="")
+    try:
+        case = case_from_dict({
+            "hopper": {"theta_w": theta_w, "wall_friction": mu, "z1": 1.0, "z2": N},
+            "material": {"E": 1.0, "nu": nu, "phi": phi, "psi": 0.0, "c": 0.0, "gamma": 1.0}})
+        ok, why = case.theory_validity()
+        if not ok:
+            row["reason"] = why
+            return row
+        # coarser scans than a single run's: they agree with it to <= 1.3e-5 over a
+        # 24-point test grid and cost 0.05 s instead of 0.23 s per point
+        kr = key_results(case, scan=41, points=401)
+    except (CaseError, TheoryInvalidError, ValueError) as exc:
+        row["reason"] = str(exc)
+        return row
+    try:
+        _, prof = en_profiles(case, np.linspace(1.0, N, 201))
+        en_max = float(np.max(prof["discharge"]["p_n"]))
+    except ValueError:
+        en_max = math.nan   # EN has no F_e for wall friction above phi
+    row.update(valid=True, overpressure_local=kr["overpressure_local"],
+               overpressure_global=kr["overpressure_global"],
+               peak_over_filling=kr["sigma_n_bar_peak"] / kr["sigma_n_bar_max_filling"],
+               peak_over_en_discharge=kr["sigma_n_bar_peak"] / en_max,
+               u1_bar_switch=kr["u1_bar_first_passive"])
+    return row
+
+
+def run_chart(grid, nu, workers=1):
+    """Rows of every grid point, in grid order."""
+    pts = [(*p, nu) for p in itertools.product(*(grid[a] for a in AXES))]
+    if workers > 1:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            return list(pool.map(point, pts, chunksize=max(1, len(pts) // (4 * workers))))
+    return [point(p) for p in pts]
+
+
+def write_chart(rows, grid, out):
+    out = Path(out)
+    cols = list(AXES) + ["valid"] + list(METRICS) + ["reason"]
+    with open(out / "chart.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(cols)
+        for r in rows:
+            w.writerow([r.get(c, "") for c in cols])
+    return [heat_map(rows, grid, m, out / f"{m}.png") for m in METRICS]
+
+
+def heat_map(rows, grid, metric, path):
+    """theta_w across, wall friction up, one panel per (phi, N); invalid points crossed."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    phis, Ns = grid["phi"], grid["N"]
+    th, mu = grid["theta_w"], grid["wall_friction"]
+    fig, axes = plt.subplots(len(phis), len(Ns), figsize=(3.2 * len(Ns), 2.8 * len(phis)),
+                             squeeze=False, constrained_layout=True)
+    by_key = {(r["theta_w"], r["wall_friction"], r["phi"], r["N"]): r for r in rows}
+    vals = [r[metric] for r in rows if r["valid"] and math.isfinite(r.get(metric, math.nan))]
+    vmin, vmax = (min(vals), max(vals)) if vals else (0, 1)
+    for i, phi in enumerate(phis):
+        for j, N in enumerate(Ns):
+            ax = axes[i, j]
+            Z = np.full((len(mu), len(th)), np.nan)
+            for a, t in enumerate(th):
+                for b, m in enumerate(mu):
+                    r = by_key[(t, m, phi, N)]
+                    if r["valid"]:
+                        Z[b, a] = r[metric]
+                    else:
+                        ax.plot(a, b, "kx", ms=6)
+            im = ax.imshow(Z, origin="lower", aspect="auto", vmin=vmin, vmax=vmax,
+                           cmap="viridis")
+            ax.set_xticks(range(len(th)), [f"{t:g}" for t in th], fontsize=7)
+            ax.set_yticks(range(len(mu)), [f"{m:g}" for m in mu], fontsize=7)
+            ax.set_title(f"phi = {phi:g}, N = {N:g}", fontsize=8)
+            ax.set_xlabel("theta_w [deg]", fontsize=7)
+            ax.set_ylabel("mu [deg]", fontsize=7)
+    fig.colorbar(im, ax=axes, shrink=0.8, label=metric)
+    fig.suptitle(f"{metric} (slice theory; x: invalid, theory refused)", fontsize=9)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path.name

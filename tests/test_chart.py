@@ -1,0 +1,57 @@
+"""fem-hopper chart: the theory over a grid, invalid points kept, parallel = serial."""
+
+import csv
+
+import pytest
+from conftest import cli
+
+from fem_hopper.chart import run_chart
+
+SWEEP = """[sweep]
+theta_w = [15.0, 30.0]
+wall_friction = [30.0]
+phi = [15.0, 30.0]
+N = [15.0]
+"""
+
+
+def test_chart_writes_rows_maps_and_marks_invalid_points(tmp_path):
+    sweep = tmp_path / "s.toml"
+    sweep.write_text(SWEEP)
+    out = tmp_path / "chart"
+    r = cli("chart", sweep, "--out", out, "--workers", "2", "--quiet")
+    assert r.returncode == 0, r.stderr
+    with open(out / "chart.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 4
+    # phi = 15 deg: k = 1.70 < (1 - nu)/nu = 2, the theory refuses it: kept, with why
+    bad = [x for x in rows if x["phi"] == "15.0"]
+    assert all(x["valid"] == "False" and "(1 - nu)/nu" in x["reason"] for x in bad)
+    seed = next(x for x in rows if x["theta_w"] == "15.0" and x["phi"] == "30.0")
+    # SLICE_THEORY.md section 10 for the seed case: local 2.81, global 4.3326/4.0561
+    assert float(seed["overpressure_local"]) == pytest.approx(2.81, abs=0.01)
+    assert float(seed["overpressure_global"]) == pytest.approx(4.3326 / 4.0561, rel=1e-4)
+    assert float(seed["u1_bar_switch"]) == pytest.approx(0.680155, rel=1e-6)
+    for m in ("overpressure_local", "overpressure_global", "peak_over_filling",
+              "peak_over_en_discharge", "u1_bar_switch"):
+        assert (out / f"{m}.png").stat().st_size > 1000
+
+
+def test_parallel_rows_equal_serial_rows():
+    grid = {"theta_w": [20.0], "wall_friction": [20.0, 25.0], "phi": [35.0], "N": [5.0]}
+    assert run_chart(grid, 1 / 3, workers=2) == run_chart(grid, 1 / 3, workers=1)
+
+
+@pytest.mark.parametrize("text,message", [
+    ("[sweep]\ntheta_w = []\nwall_friction = [1.0]\nphi = [30.0]\nN = [5.0]\n",
+     "[sweep] theta_w = [] is not a non-empty list of numbers"),
+    ("[sweep]\ntheta_w = [95.0]\nwall_friction = [1.0]\nphi = [30.0]\nN = [5.0]\n",
+     "[sweep] theta_w value 95.0 is outside (0, 90)"),
+    ("[sweep]\ntheta = [1.0]\n", "[sweep] unknown key 'theta'"),
+])
+def test_bad_sweep_is_one_line_exit_2(tmp_path, text, message):
+    sweep = tmp_path / "s.toml"
+    sweep.write_text(text)
+    r = cli("chart", sweep, "--out", tmp_path / "c")
+    assert r.returncode == 2 and message in r.stderr
+    assert r.stderr.count("\n") == 1 and not (tmp_path / "c").exists()
