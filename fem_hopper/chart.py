@@ -49,7 +49,7 @@ def load_sweep(path):
         raise CaseError(f"{path}: needs a [sweep] table with {', '.join(AXES)}")
     unknown = set(sweep) - set(AXES) - {"nu"}
     if unknown:
-        raise CaseError(f"{path}: [sweep] unknown key '{sorted(unknown)[0]}' "
+        raise CaseError(f"{path}: [sweep] unknown key '{min(unknown)}' "
                         f"(allowed: {', '.join(AXES)}, nu)")
     grid = {}
     for axis in AXES:
