@@ -105,9 +105,20 @@ def point(args):
     return row
 
 
-def run_chart(grid, nu, workers=1):
-    """Rows of every grid point, in grid order."""
+def run_chart(grid, nu, workers=1, scheduler=None):
+    """Rows of every grid point, in grid order.
+
+    ``workers`` local processes, or, with ``scheduler`` (a Dask scheduler address,
+    e.g. ``tcp://host:8786``), the workers of an existing Dask cluster.
+    """
     pts = [(*p, nu) for p in itertools.product(*(grid[a] for a in AXES))]
+    if scheduler:
+        try:
+            from dask.distributed import Client
+        except ImportError:
+            raise CaseError("--scheduler needs Dask: pip install -e '.[dask]'") from None
+        with Client(scheduler) as client:
+            return client.gather(client.map(point, pts, pure=False))
     if workers > 1:
         with ProcessPoolExecutor(max_workers=workers) as pool:
             return list(pool.map(point, pts, chunksize=max(1, len(pts) // (4 * workers))))

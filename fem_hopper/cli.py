@@ -257,8 +257,13 @@ def cmd_chart(args):
     n = math.prod(len(v) for v in grid.values())
     t0 = time.perf_counter()
     if not args.quiet:
-        print(f"chart: {n} grid points on {args.workers} worker(s)", file=sys.stderr)
-    rows = run_chart(grid, nu, args.workers)
+        where = f"the Dask cluster at {args.scheduler}" if args.scheduler else \
+            f"{args.workers} worker(s)"
+        print(f"chart: {n} grid points on {where}", file=sys.stderr)
+    try:
+        rows = run_chart(grid, nu, args.workers, args.scheduler)
+    except OSError as exc:
+        return _err(f"--scheduler {args.scheduler}: cannot reach the Dask scheduler ({exc})")
     write_chart(rows, grid, args.out)
     if not args.quiet:
         valid = sum(r["valid"] for r in rows)
@@ -311,6 +316,8 @@ def build_parser():
     ch.add_argument("sweep", help="sweep file ([sweep] theta_w, wall_friction, phi, N lists)")
     ch.add_argument("--out", required=True, help="output folder (refused if not empty)")
     ch.add_argument("--workers", type=int, default=1, help="local worker processes")
+    ch.add_argument("--scheduler", help="address of an existing Dask scheduler (the dask "
+                    "extra); the sweep runs on its workers instead of local processes")
     ch.add_argument("--force", action="store_true", help="overwrite a non-empty --out")
     ch.add_argument("--quiet", action="store_true", help="no progress on stderr")
     ch.set_defaults(func=cmd_chart)

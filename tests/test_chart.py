@@ -55,3 +55,13 @@ def test_bad_sweep_is_one_line_exit_2(tmp_path, text, message):
     r = cli("chart", sweep, "--out", tmp_path / "c")
     assert r.returncode == 2 and message in r.stderr
     assert r.stderr.count("\n") == 1 and not (tmp_path / "c").exists()
+
+
+def test_a_dask_cluster_gives_the_same_rows():
+    """An in-process local cluster stands in for a remote one (same Client API)."""
+    distributed = pytest.importorskip("dask.distributed")
+    grid = {"theta_w": [20.0], "wall_friction": [20.0, 25.0], "phi": [35.0], "N": [5.0]}
+    with distributed.LocalCluster(processes=False, n_workers=1, threads_per_worker=2,
+                                  dashboard_address=None) as cluster:
+        rows = run_chart(grid, 1 / 3, scheduler=cluster.scheduler_address)
+    assert rows == run_chart(grid, 1 / 3, workers=1)
