@@ -408,6 +408,20 @@ def _check_record(source, record, u1_bar_max):
                           f"{u1_bar_max:g}]")
 
 
+def read_toml(path, what="case file"):
+    """The parsed TOML at ``path``; any failure is a one-line CaseError naming the file."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise CaseError(f"{path}: cannot read {what} ({exc.__class__.__name__}: "
+                        f"{getattr(exc, 'strerror', None) or exc})") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise CaseError(f"{path.name}: TOML syntax error: {exc}") from None
+
+
 def load_case(path):
     """Read and validate the TOML case file at ``path``.
 
@@ -417,17 +431,7 @@ def load_case(path):
         Unreadable file, TOML syntax error (with its line) or invalid value.
     """
     path = Path(path)
-    source = path.name
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise CaseError(f"{path}: cannot read case file ({exc.__class__.__name__}: "
-                        f"{getattr(exc, 'strerror', None) or exc})") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise CaseError(f"{source}: TOML syntax error: {exc}") from None
-    return case_from_dict(data, source=source, base_dir=path.parent)
+    return case_from_dict(read_toml(path), source=path.name, base_dir=path.parent)
 
 
 def with_overrides(case, **changes):

@@ -22,12 +22,12 @@ from __future__ import annotations
 import csv
 import itertools
 import math
-import tomllib
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
 
+from .case import read_toml
 from .errors import CaseError, TheoryInvalidError
 
 AXES = ("theta_w", "wall_friction", "phi", "N")
@@ -38,12 +38,7 @@ METRICS = ("overpressure_local", "overpressure_global", "peak_over_filling",
 def load_sweep(path):
     """The grid of a sweep file, validated: {axis: [values]} and nu."""
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise CaseError(f"{path}: no such sweep file") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise CaseError(f"{path}: {exc}") from None
+    data = read_toml(path, "sweep file")
     sweep = data.get("sweep")
     if not isinstance(sweep, dict):
         raise CaseError(f"{path}: needs a [sweep] table with {', '.join(AXES)}")

@@ -8,12 +8,12 @@ size; a row passes when ``error <= limit`` (``sense = "max"``, errors) or
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 
+from ..case import read_toml
 from ..errors import CaseError, SolverError
 
 # what can stop a comparison part way: it then becomes a failed row, with the reason
@@ -65,12 +65,7 @@ def rel_err(value, reference):
 def load_thresholds(path):
     """Thresholds by dotted name, e.g. ``"elastic.sigma_error"``."""
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise CaseError(f"thresholds file {path} not found") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise CaseError(f"{path}: {exc}") from None
+    data = read_toml(path, "thresholds file")
     out = {}
     for group, table in data.items():
         for name, t in table.items():
