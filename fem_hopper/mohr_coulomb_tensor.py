@@ -29,6 +29,34 @@ from .mohr_coulomb import return_map
 REPEATED = 1e-9
 
 
+def _elastic_tensor(mat):
+    eye = np.eye(3)
+    return (mat.lam * np.einsum("ij,kl->ijkl", eye, eye)
+            + mat.G * (np.einsum("ik,jl->ijkl", eye, eye) + np.einsum("il,jk->ijkl", eye, eye)))
+
+
+def _rotated_tangent(e, s, V, Dp):
+    """C of the isotropic tensor function: principal part plus the spin terms (Notes 3)."""
+    de = e[:, :, None] - e[:, None, :]
+    ds = s[:, :, None] - s[:, None, :]
+    diag = np.einsum("naa->na", Dp)
+    limit = diag[:, :, None] - Dp
+    gap = np.abs(de) <= REPEATED * (np.abs(e).max(axis=1)[:, None, None] + 1e-300)
+    coef = np.where(gap, limit, ds / np.where(gap, 1.0, de))
+    idx = np.arange(3)
+    coef[:, idx, idx] = 0.0
+    # batched products of 9-vectors (an order of magnitude faster than einsum)
+    n = len(e)
+    nanb = (V[:, :, None, :, None] * V[:, None, :, None, :]).reshape(n, 9, 3, 3)
+    nn = nanb[:, :, idx, idx]                                    # n_a n_a, (n, 9, 3)
+    C = nn @ Dp @ nn.transpose(0, 2, 1)
+    a, b = np.triu_indices(3, 1)
+    sym = 0.5 * (nanb[:, :, a, b] + nanb[:, :, b, a])            # (n, 9, 3 pairs)
+    # sum over a != b of c_ab (n_a n_b) sym_ab = sum over a < b of 2 c_ab sym_ab sym_ab
+    C += (sym * (2 * coef[:, a, b])[:, None, :]) @ sym.transpose(0, 2, 1)
+    return C.reshape(n, 3, 3, 3, 3)
+
+
 def initial_state_tensor(n):
     """Virgin state for n points: zero plastic strain tensor."""
     return {"eps_p": np.zeros((n, 3, 3)), "region": np.zeros(n, dtype=int)}
@@ -83,27 +111,14 @@ def return_map_tensor(strain, state, mat):
     e, V = np.linalg.eigh(e_tr)
     s, Dp, principal = return_map(e, {"eps_p": np.zeros_like(e)}, mat)
     stress = np.einsum("nia,na,nja->nij", V, s, V)
-    de = e[:, :, None] - e[:, None, :]
-    ds = s[:, :, None] - s[:, None, :]
-    diag = np.einsum("naa->na", Dp)
-    limit = diag[:, :, None] - Dp
-    gap = np.abs(de) <= REPEATED * (np.abs(e).max(axis=1)[:, None, None] + 1e-300)
-    coef = np.where(gap, limit, ds / np.where(gap, 1.0, de))
-    idx = np.arange(3)
-    coef[:, idx, idx] = 0.0
-    # the principal term, then the spin term of each pair (a, b), a != b, as
-    # batched products of 9-vectors (an order of magnitude faster than einsum)
     n = len(e)
-    nanb = (V[:, :, None, :, None] * V[:, None, :, None, :]).reshape(n, 9, 3, 3)
-    diag = nanb[:, :, idx, idx]                                  # n_a n_a, (n, 9, 3)
-    C = diag @ Dp @ diag.transpose(0, 2, 1)
-    a, b = np.triu_indices(3, 1)
-    sym = 0.5 * (nanb[:, :, a, b] + nanb[:, :, b, a])            # (n, 9, 3 pairs)
-    # sum over a != b of c_ab (n_a n_b) sym_ab = sum over a < b of 2 c_ab sym_ab sym_ab
-    C += (sym * (2 * coef[:, a, b])[:, None, :]) @ sym.transpose(0, 2, 1)
-    C = C.reshape(n, 3, 3, 3, 3)
-    eps_p = strain - _compliance(mat, stress)
     elastic = principal["region"] == 0
+    # elastic points: the isotropic elastic tensor, whatever the eigenvectors
+    C = np.broadcast_to(_elastic_tensor(mat), (n, 3, 3, 3, 3)).copy()
+    p = np.flatnonzero(~elastic)
+    if p.size:
+        C[p] = _rotated_tangent(e[p], s[p], V[p], Dp[p])
+    eps_p = strain - _compliance(mat, stress)
     eps_p[elastic] = state["eps_p"][elastic]
     return stress, C, {"eps_p": eps_p, "region": principal["region"]}
 
@@ -114,9 +129,6 @@ def elastic_update_tensor(strain, state, mat):
     ee = strain - state["eps_p"]
     tr = np.trace(ee, axis1=-2, axis2=-1)[:, None, None]
     stress = mat.lam * tr * np.eye(3) + 2 * mat.G * ee
-    eye = np.eye(3)
-    C = (mat.lam * np.einsum("ij,kl->ijkl", eye, eye)
-         + mat.G * (np.einsum("ik,jl->ijkl", eye, eye) + np.einsum("il,jk->ijkl", eye, eye)))
     n = strain.shape[0]
-    return stress, np.broadcast_to(C, (n, 3, 3, 3, 3)), {
+    return stress, np.broadcast_to(_elastic_tensor(mat), (n, 3, 3, 3, 3)), {
         "eps_p": state["eps_p"], "region": np.zeros(n, dtype=int)}
