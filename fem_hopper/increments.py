@@ -187,10 +187,12 @@ def run_increments(model, targets, tol=1e-10, max_iterations=25, max_cutbacks=10
             frac = min(1.0, done + ds)
             nl, nu = (target.load, target.u1) if frac == 1.0 else (
                 l0 + frac * (target.load - l0), u0 + frac * (target.u1 - u0))
+            guess = None if predictor == "tangent" else _secant(w, last, nl - load, nu - u1)
+            if step == 0 and hasattr(model, "start_predictor"):
+                # from the virgin state: the model's own way into the first increment
+                guess = model.start_predictor(newton, w, state, nl, nu, guess)
             try:
-                w_new, trial, its, res, seq = newton.solve(
-                    w, state, nl, nu, predictor=None if predictor == "tangent" else
-                    _secant(w, last, nl - load, nu - u1))
+                w_new, trial, its, res, seq = newton.solve(w, state, nl, nu, predictor=guess)
             except _Diverged as exc:
                 cuts += 1
                 ds *= 0.5

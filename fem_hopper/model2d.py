@@ -219,6 +219,34 @@ class WedgeFE(PlaneStrainFE):
     def prescribed(self, u1):
         return u1 * self.coef
 
+    def start_predictor(self, newton, w0, state0, load, u1, guess=None):
+        """A first guess for the first increment, from the virgin state.
+
+        With non-associated flow (psi < phi) plain Newton wanders on fine meshes,
+        while with associated flow it converges. So the same increment, from the
+        same converged start (w0, state0), is solved first with psi = phi, then with
+        psi halfway, each from the last; the result is the predictor of the real
+        (psi) solve, which alone defines the new state. Returns ``guess`` if the
+        detour fails too. (Using it on every retried increment as well was tried:
+        it made a mu = phi run with the regularised wall law fail.)
+        """
+        from dataclasses import replace
+
+        from .increments import _Diverged
+        mat = self.material
+        if not self.case.plasticity or mat.psi >= mat.phi:
+            return guess
+        w = guess
+        try:
+            for psi in (mat.phi, 0.5 * (mat.phi + mat.psi)):
+                self.material = replace(mat, psi=psi)
+                w, *_ = newton.solve(w0, state0, load, u1, predictor=w)
+        except _Diverged:
+            w = guess
+        finally:
+            self.material = mat
+        return w
+
     def friction(self, u_t):
         """g and dg/du_t: the mobilised fraction of tan(mu) against the slip u_t (< 0 down).
 

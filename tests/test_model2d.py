@@ -199,3 +199,21 @@ def test_regularised_friction_sticks_and_allows_mu_at_phi(case_file, tmp_path):
             "--out", tmp_path / "o", "--quiet")
     # mu = phi: refused with fully mobilised friction, and it converges with this law
     assert r.returncode == 0, r.stderr
+
+
+def test_start_predictor_enters_the_first_increment_through_associated_flow():
+    from fem_hopper.increments import Newton
+    fe = WedgeFE(wedge_case(), h=0.3)
+    newton = Newton(fe, 1e-10, 25)
+    w0, st0 = np.zeros(fe.ndofs), fe.initial_state()
+    guess = fe.start_predictor(newton, w0, st0, 0.2, 0.0)
+    assert guess is not None and np.abs(guess).max() > 0
+    assert fe.material.psi == 0.0            # the real material is restored
+    w, *_ = newton.solve(w0, st0, 0.2, 0.0, predictor=guess)
+    w_plain, *_ = newton.solve(w0, st0, 0.2, 0.0)
+    # the same increment's equations: the predictor changes the path, not the answer
+    # (both solves stop with quadratic convergence at 1e-10 residual; bar 1e-6)
+    assert np.abs(w - w_plain).max() <= 1e-6 * np.abs(w_plain).max()
+    assoc = WedgeFE(wedge_case(), h=0.3)
+    assoc.material = type(assoc.material)(**{**assoc.material.__dict__, "psi": 30.0})
+    assert assoc.start_predictor(newton, w0, st0, 0.2, 0.0) is None
