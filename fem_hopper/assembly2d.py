@@ -87,15 +87,20 @@ class PlaneStrainFE:
         eps[:, XX, ZZ] = eps[:, ZZ, XX] = 0.5 * e[:, 2]
         return eps
 
+    def internal_force(self, sig):
+        """Assembled integral sigma : eps(v) for quadrature-point stress tensors (n, 3, 3)."""
+        ne, nq = self.dx.shape
+        s = np.stack([sig[:, XX, XX], sig[:, ZZ, ZZ], sig[:, XX, ZZ]], axis=-1)
+        return np.bincount(self.dofs.ravel(), (self.BtW @ s.reshape(ne, nq * 3, 1))[..., 0]
+                           .ravel(), minlength=self.ndofs)
+
     def evaluate(self, u, state, load):
         sig, C, new = self.update(self.strains(u), state, self.material)
         ne, nq = self.dx.shape
-        s = np.stack([sig[:, XX, XX], sig[:, ZZ, ZZ], sig[:, XX, ZZ]], axis=-1)
         ij = [(XX, XX), (ZZ, ZZ), (XX, ZZ)]
         D = np.stack([np.stack([C[:, a, b, k, l] for k, l in ij], axis=-1)
                       for a, b in ij], axis=1)                           # (n, 3, 3)
-        R = np.bincount(self.dofs.ravel(), (self.BtW @ s.reshape(ne, nq * 3, 1))[..., 0]
-                        .ravel(), minlength=self.ndofs) - load * self.weight
+        R = self.internal_force(sig) - load * self.weight
         DB = (D.reshape(ne, nq, 3, 3) @ self.B).reshape(ne, nq * 3, -1)
         Ke = self.BtW @ DB
         K = self._csr.copy()

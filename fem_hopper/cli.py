@@ -75,15 +75,14 @@ def _states(case, model):
                         "1991-4 curves use a surcharge so far")
     if model == "theory":
         from .slice_theory import SliceTheory
-        from .theory_model import key_results, run_theory
+        from .theory_model import key_results, recorded_steps, run_theory
         ok, why = case.theory_validity()
         if not ok:
             raise TheoryInvalidError(f"{case.source}: slice theory invalid: {why}")
         th = SliceTheory.from_case(case)
         if case.plasticity:  # find every transition before anything is written
             _ = (th.eta_filling, th.u1_fully_passive)
-        recorded = {0} | {i + 1 for i, u in enumerate(case.discharge_schedule())
-                          if case.is_recorded(float(u))}
+        recorded = recorded_steps(case)
         gen = ((s, s.step in recorded, 0) for s in run_theory(case))
         return gen, len(case.discharge_schedule()), lambda: key_results(case)
     if model == "1d":

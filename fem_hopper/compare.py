@@ -21,7 +21,7 @@ from .errors import SolverError
 from .increments import loading_programme, run_increments
 from .model1d import SliceFE
 from .model2d import CORNER_Z_BAR, WedgeFE
-from .theory_model import run_theory
+from .theory_model import recorded_steps, run_theory
 
 MODELS = ("theory", "1d", "2d")
 GRID = 201
@@ -30,8 +30,7 @@ GRID = 201
 def _recorded(case, model):
     """Recorded States of one model (end of filling first) and the failure, if any."""
     if model == "theory":
-        rec = {0} | {i + 1 for i, u in enumerate(case.discharge_schedule())
-                     if case.is_recorded(float(u))}
+        rec = recorded_steps(case)
         return [s for s in run_theory(case) if s.step in rec], ""
     fe = SliceFE(with_overrides(case, kind="1d")) if model == "1d" else \
         WedgeFE(with_overrides(case, kind="2d"))

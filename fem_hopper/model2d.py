@@ -128,7 +128,7 @@ class WedgeFE(PlaneStrainFE):
             for ix, iz in zip(xs, zs):
                 node.setdefault((int(ix), int(iz)), set()).add(name)
         presc, coef = [], []
-        cols_T, rows_P = [], []   # (dof indices, weights) per reduced unknown / equation
+        cols_T = []   # (dof indices, tangent) of each wall node's reduced unknown
         wall_nodes = []
         constrained = set()
         for (ix, iz), names in node.items():
@@ -150,7 +150,6 @@ class WedgeFE(PlaneStrainFE):
                     constrained.add(ix)
             elif "wall" in names:
                 cols_T.append(([ix, iz], t))
-                rows_P.append(([ix, iz], t))
                 wall_nodes.append((ix, iz, n_out))
                 constrained.update((ix, iz))
             elif "axis" in names:
@@ -167,17 +166,14 @@ class WedgeFE(PlaneStrainFE):
         r_T = list(free)
         c_T = list(range(free.size))
         v_T = [1.0] * free.size
-        r_P, c_P, v_P = list(range(free.size)), list(free), [1.0] * free.size
-        for k, ((ids, t), (_, d)) in enumerate(zip(cols_T, rows_P)):
-            j = free.size + k
+        for k, (ids, t) in enumerate(cols_T):
             r_T += ids
-            c_T += [j, j]
+            c_T += [free.size + k] * 2
             v_T += list(t)
-            r_P += [j, j]
-            c_P += ids
-            v_P += list(d)
         self.T = sp.csr_matrix((v_T, (r_T, c_T)), shape=(N, nred))
-        self.P = sp.csr_matrix((v_P, (r_P, c_P)), shape=(nred, N))
+        # the equations: the free dofs' rows, and each wall node's balance along its
+        # tangent (friction is folded into R by evaluate), so P = T^T
+        self.P = self.T.T.tocsr()
         # wall tangents and outward normals as (N, n_wall) columns
         nw = len(wall_nodes)
         rows = np.ravel([[i, j] for i, j, _ in wall_nodes]) if nw else np.zeros(0, int)
@@ -210,6 +206,15 @@ class WedgeFE(PlaneStrainFE):
             key = tuple(np.round(p, 12))
             pairs.append(vec.get(key, (-1, -1)))
         self._wall_pairs = np.array(pairs)
+        # for wall_pressure: the pairs with a vector wall node (the corner has none),
+        # their outward normals and the factorised wall mass on them
+        normal = {(i, j): n for (i, j), n in zip(map(tuple, self.wall_nodes),
+                                                 self.wall_normals)}
+        self._keep = np.flatnonzero(self._wall_pairs[:, 0] >= 0)
+        kept = self._wall_pairs[self._keep]
+        self._keep_normals = np.array([normal[(i, j)] for i, j in kept]).reshape(-1, 2)
+        M = self._wall_M[self._keep][:, self._keep].tocsc()
+        self._wall_lu = spla.splu(M) if len(self._keep) else None
 
     # -- the driver's questions ---------------------------------------------
     @property
@@ -297,17 +302,11 @@ class WedgeFE(PlaneStrainFE):
         force, spread back into a pressure by the boundary mass matrix. The
         corner node carries the outlet reaction too and is left to the solve.
         """
-        f = np.zeros(len(self._wall_scalar))
-        ok = self._wall_pairs[:, 0] >= 0
-        ix, iz = self._wall_pairs[ok, 0], self._wall_pairs[ok, 1]
-        normals = {(i, j): n for (i, j), n in zip(map(tuple, self.wall_nodes),
-                                                  self.wall_normals)}
-        n = np.array([normals[(i, j)] for i, j in zip(ix, iz)])
-        f[ok] = -(R[ix] * n[:, 0] + R[iz] * n[:, 1])
-        M = self._wall_M
-        keep = np.flatnonzero(ok)
-        p = np.full(len(f), np.nan)
-        p[keep] = spla.spsolve(M[keep][:, keep].tocsc(), f[keep])
+        ix, iz = self._wall_pairs[self._keep].T
+        n = self._keep_normals
+        p = np.full(len(self._wall_scalar), np.nan)
+        if self._wall_lu is not None:
+            p[self._keep] = self._wall_lu.solve(-(R[ix] * n[:, 0] + R[iz] * n[:, 1]))
         return p
 
     def make_state(self, u, mat, step, stage_filling, u1, load, iterations, residual,
@@ -316,19 +315,15 @@ class WedgeFE(PlaneStrainFE):
         from .mohr_coulomb import equivalent_plastic_strain
         from .state import State, interfaces, stage_of
         sig = mat["sigma"]
-        ne, nq = self.dx.shape
-        s = np.stack([sig[:, XX, XX], sig[:, ZZ, ZZ], sig[:, XX, ZZ]], axis=-1)
-        R = np.bincount(self.dofs.ravel(), (self.BtW @ s.reshape(ne, nq * 3, 1))[..., 0]
-                        .ravel(), minlength=self.ndofs) - load * self.weight
-        plastic = (mat["region"] != 0).astype(float)
-        eps_p = equivalent_plastic_strain(mat["eps_p"].reshape(-1, 9) * np.sqrt(1.0))
+        R = self.internal_force(sig) - load * self.weight
+        eps_p = equivalent_plastic_strain(mat["eps_p"].reshape(-1, 9))
         nodal = self.project(np.c_[sig[:, XX, XX], sig[:, YY, YY], sig[:, ZZ, ZZ],
-                                   sig[:, XX, ZZ], plastic, eps_p])
+                                   sig[:, XX, ZZ], eps_p])
         p_wall = self.wall_pressure(R)
         right = self.wall_xz[0] > 0
         order = np.flatnonzero(right)[np.argsort(self.wall_xz[1, right])]
         w_nodes = self._wall_scalar[order]
-        sx, sy, sz, _, _, ep = (nodal[w_nodes, k] for k in range(6))
+        sx, sy, sz, _, ep = nodal[w_nodes].T
         # zones from the nearest quadrature point: the projected plastic indicator
         # oscillates between vertex and midpoint values
         q = self._nearest_qp(order)
@@ -346,8 +341,8 @@ class WedgeFE(PlaneStrainFE):
         ne, nq = self.dx.shape
         reg = mat["region"].reshape(ne, nq)
         passive = (sig[:, XX, XX] >= sig[:, ZZ, ZZ]).reshape(ne, nq)
-        # per triangle: the share of its quadrature points on the yield surface, signed
-        # + where the horizontal stress is the larger (passive), - where it is not
+        # per triangle: the share of its quadrature points on the yield surface, and
+        # the share on it with the horizontal stress the larger (passive)
         fields["cell_data"] = {
             "plastic_fraction": (reg != 0).mean(axis=1),
             "plastic_passive_fraction": ((reg != 0) & passive).mean(axis=1)}
@@ -371,7 +366,7 @@ class WedgeFE(PlaneStrainFE):
         vert = self._wall_scalar < nv   # scalar P2 dofs: vertices first
         sn[self._wall_scalar[vert]] = p_wall[vert]
         ux, uz = u[0:2 * nv:2], u[1:2 * nv:2]
-        sxx, syy, szz, sxz, _, ep = (nodal[:nv, k] for k in range(6))
+        sxx, syy, szz, sxz, ep = nodal[:nv].T
         tensor = np.zeros((nv, 9))
         tensor[:, 0], tensor[:, 4], tensor[:, 8] = sxx, syy, szz
         tensor[:, 2] = tensor[:, 6] = sxz

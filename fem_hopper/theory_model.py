@@ -37,6 +37,12 @@ def state_of(theory, snapshot, step, n=PROFILE_POINTS):
                  eta_bar=snapshot.eta, xi_bar=snapshot.xi)
 
 
+def recorded_steps(case):
+    """Steps of run_theory that are recorded: the end of filling and every record value."""
+    return {0} | {i + 1 for i, u in enumerate(case.discharge_schedule())
+                  if case.is_recorded(float(u))}
+
+
 def run_theory(case, n=PROFILE_POINTS):
     """Yield the States of the slice theory for ``case`` (filling, then discharge)."""
     theory = SliceTheory.from_case(case)
