@@ -39,6 +39,14 @@ def square(n, distort=0.0):
     return m
 
 
+def component_dofs(fe, comp, where):
+    """Dofs of displacement component ``comp`` (0: u_x, 1: u_z) at points where
+    ``where(x, z)`` holds (vector dofs interleave u_x, u_z per point)."""
+    d = np.arange(comp, fe.ndofs, 2)
+    x, z = fe.basis.doflocs[:, d]
+    return d[where(x, z)]
+
+
 class _Dirichlet:
     """A PlaneStrainFE with some dofs prescribed (u1 times coef) and a fixed load."""
 
@@ -124,14 +132,10 @@ def compression(mat, p0=1.0, n=3):
         return -p0 * (v[0] * w.n[0] + v[1] * w.n[1])
 
     f = lateral.assemble(vb)
-    d = fe.basis.get_dofs
-    top = d(lambda x: np.isclose(x[1], 1)).nodal["u^2"]
-    top = np.concatenate([top, d(lambda x: np.isclose(x[1], 1)).facet["u^2"]])
-    bot = np.concatenate([d(lambda x: np.isclose(x[1], 0)).nodal["u^2"],
-                          d(lambda x: np.isclose(x[1], 0)).facet["u^2"]])
-    loc = fe.basis.doflocs
-    at0 = np.flatnonzero(np.isclose(loc[0], 0) & np.isclose(loc[1], 0))
-    corner = at0[at0 % 2 == 0]   # u_x of the (0, 0) vertex: no rigid translation
+    top = component_dofs(fe, 1, lambda x, z: np.isclose(z, 1))
+    bot = component_dofs(fe, 1, lambda x, z: np.isclose(z, 0))
+    # u_x of the (0, 0) vertex: no rigid translation
+    corner = component_dofs(fe, 0, lambda x, z: np.isclose(x, 0) & np.isclose(z, 0))
     dofs = np.concatenate([top, bot, corner])
     coef = np.concatenate([-np.ones(top.size), np.zeros(bot.size + corner.size)])
     model = _Dirichlet(fe, dofs, coef, f)
@@ -223,12 +227,11 @@ def prandtl(nx=32, nz=22, target=0.1, steps=20):
     c = 1.0
     mat = MohrCoulomb(1000.0, 0.3, 1e-3, 0.0, c)
     fe = PlaneStrainFE(footing_mesh(nx, nz), mat, plasticity=True)
-    loc = fe.basis.doflocs
-    ux, uz = np.arange(0, fe.ndofs, 2), np.arange(1, fe.ndofs, 2)
-    sides = ux[np.isclose(loc[0, ux], 0) | np.isclose(loc[0, ux], loc[0].max())]
-    bottom = np.r_[ux[np.isclose(loc[1, ux], loc[1].min())],
-                   uz[np.isclose(loc[1, uz], loc[1].min())]]
-    foot = uz[np.isclose(loc[1, uz], 0.0) & (loc[0, uz] <= 1.0 + 1e-9)]
+    width, depth = fe.mesh.p[0].max(), fe.mesh.p[1].min()
+    sides = component_dofs(fe, 0, lambda x, z: np.isclose(x, 0) | np.isclose(x, width))
+    bottom = np.r_[component_dofs(fe, 0, lambda x, z: np.isclose(z, depth)),
+                   component_dofs(fe, 1, lambda x, z: np.isclose(z, depth))]
+    foot = component_dofs(fe, 1, lambda x, z: np.isclose(z, 0.0) & (x <= 1.0 + 1e-9))
     dofs = np.unique(np.r_[sides, bottom, foot])
     model = _Dirichlet(fe, dofs, np.where(np.isin(dofs, foot), -1.0, 0.0), np.zeros(fe.ndofs))
     newton = Newton(model, 1e-10, 40)
