@@ -147,10 +147,13 @@ def elastic_solution(basis, N, u1):
     return ElasticZone(basis, C1, C2)
 
 
+def zone_constants(basis, z0, sz0, sx0):
+    """(C1, C2) of the elastic zone whose stresses at z0 are (sz0, sx0); arrays broadcast."""
+    m1, m2, sp, xp = basis.modes(z0)
+    return _solve2([(m1, m2), (basis.r1 * m1, basis.r2 * m2)], (sz0 - sp, sx0 - xp))
+
+
 def zone_matching(basis, z0, sz0, sx0):
     """Elastic zone whose stresses at z0 are (sz0, sx0)."""
-    m1, m2, sp, xp = basis.modes(z0)
-    C1, C2 = _solve2([(float(m1), float(m2)),
-                      (float(basis.r1 * m1), float(basis.r2 * m2))],
-                     (sz0 - float(sp), sx0 - float(xp)))
-    return ElasticZone(basis, C1, C2)
+    C1, C2 = zone_constants(basis, float(z0), float(sz0), float(sx0))
+    return ElasticZone(basis, float(C1), float(C2))

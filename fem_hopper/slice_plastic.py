@@ -73,6 +73,18 @@ class PlasticZone:
         z = np.asarray(z, dtype=float)
         return ((self.alpha1 * self.kappa - 1) * self.sigma_z(z) - z) / z
 
+    def stationary_z(self):
+        """z where sigma_z' = 0, i.e. (m + 1) sigma_z = z, or nan if there is none.
+
+        From the closed form, (z/z0)^m = 1 / ((m + 1)(1 - m s0/z0)); for m -> 0
+        this tends to ln(z/z0) = s0/z0 - 1.
+        """
+        m, r = self.m, self.s0 / self.z0
+        if abs(m) < 1e-12:
+            return self.z0 * np.exp(r - 1.0)
+        q = (m + 1) * (1 - m * r)
+        return self.z0 * q ** (-1.0 / m) if q > 0 else float("nan")
+
     @property
     def flow_ratio(self):
         """Exponent a of the displacement ODE (z^a u)' = z^a c_M sigma_z."""

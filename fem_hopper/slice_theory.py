@@ -36,6 +36,8 @@ from .slice_elastic import ElasticBasis, elastic_solution, zone_matching
 from .slice_plastic import PlasticZone, top_passive_zone
 
 _XTOL = 1e-13
+# relative width of the band next to eta = xi where the gap quotient is linearised
+NEAR_BAND = 1e-7
 
 
 @dataclass(frozen=True)
@@ -135,10 +137,15 @@ class SliceTheory:
         return self.k * float(e.dsigma_z(eta)) - float(e.dsigma_x(eta))
 
     def _gap_quotient(self, eta, xi):
-        # divide out the trivial root eta = xi; its limit there is -tangency(xi)
-        if eta - xi < 1e-7 * xi:
-            return -self._tangency(xi)
-        return self._yield_gap(xi, eta) / (eta - xi)
+        # divide out the trivial root eta = xi; its limit there is -tangency(xi).
+        # Within NEAR_BAND xi the division cancels digits: there take the straight
+        # line from the limit to the band edge, so that f stays continuous
+        band = NEAR_BAND * xi
+        d = eta - xi
+        if d < band:
+            f0 = -self._tangency(xi)
+            return f0 + (self._yield_gap(xi, xi + band) / band - f0) * (d / band)
+        return self._yield_gap(xi, eta) / d
 
     def eta_of_xi(self, xi):
         """Lower end of P' when the outlet passive zone P'' reaches xi."""

@@ -20,12 +20,13 @@ Example
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import minimize_scalar
 
+from . import slice_stage2 as stage2
 from .slice_theory import SliceTheory
 from .state import State
 
 PROFILE_POINTS = 401
+ZOOM_POINTS = 33
 
 
 def state_of(theory, snapshot, step, n=PROFILE_POINTS):
@@ -51,50 +52,55 @@ def run_theory(case, n=PROFILE_POINTS):
         yield state_of(theory, theory.snapshot(float(u1)), step, n)
 
 
-def _peak_of(theory, xi, n=801):
-    """Max over z of sigma_x in stage 2 at xi, and where (z, eta)."""
-    eta = theory.eta_of_xi(xi)
-    snap = theory._three_zone(xi, eta, float("nan"))
-    z = snap.points(n)
-    sx = snap.evaluate(z)["sigma_x"]
-    i = int(np.argmax(sx))
-    return float(sx[i]), float(z[i])
+def _stage2_peak(th, z, scan, refine):
+    """Max over stage 2 of max_z sigma_x: (value, z, xi, eta, scanned profiles).
+
+    A scan of ``scan`` xi values, then ``refine`` zooms of 33 points onto the best
+    two cells (each narrows the bracket 16x), all vectorised over xi: a root find
+    costs about the same for 9 or 33 points, so wide zooms are nearly free.
+    """
+    xis = np.linspace(1.0, th.xi_fully_passive, scan)[:-1]
+    etas = stage2.eta_of_xi(th, xis)
+    p, zp, sx = stage2.peaks(th, xis, etas, z)
+    best = [p, zp, xis, etas]
+    lo_end, hi_end = xis[0], xis[-1]
+    for _ in range(refine):
+        j = int(np.argmax(best[0]))
+        lo, hi = best[2][max(j - 1, 0)], best[2][min(j + 1, len(best[2]) - 1)]
+        x = np.linspace(max(lo, lo_end), min(hi, hi_end), ZOOM_POINTS)
+        e = stage2.eta_of_xi(th, x, upper=float(np.max(best[3])) + 1e-9)
+        best = [*stage2.peaks(th, x, e, z)[:2], x, e]
+    j = int(np.argmax(best[0]))
+    return best[0][j], best[1][j], best[2][j], best[3][j], sx
 
 
-def key_results(case, scan=161, points=801):
+def key_results(case, scan=161, points=801, refine=8):
     """The theory's key results in normalised units (see ``README.md``).
 
     Returns a dict with eta at the end of filling, u1_bar at first passive yield
     of the outlet and at the fully passive state, the peak wall pressure over the
     discharge (value, z_bar, xi_bar), and the local and global overpressure
-    factors against the steady (fully passive) wall pressure.
+    factors against the steady (fully passive) wall pressure. ``scan`` xi values
+    sample stage 2 on ``points`` z; ``refine`` zooms locate the peak's xi to
+    about 2 (xi_fully_passive - 1)/scan / 16**refine.
     """
     th = SliceTheory.from_case(case)
     wf = case.wall_factor
-    z = np.linspace(1.0, th.N, points)
-    sx_pass = th.top.sigma_x(z)
-    zi = z[:-1]  # sigma_n = 0 at the free surface: the local ratio is 0/0 there
-    sx_pass_i = sx_pass[:-1]
     if not case.plasticity:
         return {"model": "theory-elastic"}
-    fill = th.snapshot(0.0)
-    sx_fill = fill.evaluate(z)["sigma_x"]
-    # stage 2 carries the peak: scan xi, then refine around the best grid point
-    xis = np.linspace(1.0, th.xi_fully_passive, scan)
-    peaks = [_peak_of(th, x, points) for x in xis[:-1]]
-    j = int(np.argmax([p[0] for p in peaks]))
-    lo, hi = xis[max(j - 1, 0)], xis[min(j + 1, len(xis) - 2)]
-    best = minimize_scalar(lambda x: -_peak_of(th, x, points)[0], bounds=(lo, hi),
-                           method="bounded", options={"xatol": 1e-10})
-    xi_peak = float(best.x) if -best.fun >= peaks[j][0] else float(xis[j])
-    sx_peak, z_peak = _peak_of(th, xi_peak, points)
-    # local overpressure: max over the discharge of sigma_n(z)/sigma_n_passive(z);
-    # it peaks at the outlet when the outlet first yields (xi -> 1)
-    local = max(float(np.max(th.snapshot(u).evaluate(zi)["sigma_x"] / sx_pass_i))
-                for u in (0.0, th.u1_first_passive))
-    for x in xis[1:-1]:
-        snap = th._three_zone(x, th.eta_of_xi(x), float("nan"))
-        local = max(local, float(np.max(snap.evaluate(zi)["sigma_x"] / sx_pass_i)))
+    z = np.linspace(1.0, th.N, points)
+    sx_pass = th.top.sigma_x(z)
+    # the passive maximum in closed form, so the global factor has no grid error
+    zs = th.top.stationary_z()
+    sx_pass_max = max(float(np.max(sx_pass)),
+                      float(th.top.sigma_x(zs)) if 1.0 <= zs <= th.N else 0.0)
+    sx_fill = th.snapshot(0.0).evaluate(z)["sigma_x"]
+    sx_peak, z_peak, xi_peak, eta_peak, sx = _stage2_peak(th, z, scan, refine)
+    # local overpressure: max over the discharge of sigma_n(z)/sigma_n_passive(z),
+    # which peaks at the outlet when it first yields (the scan starts at xi = 1);
+    # the free surface is left out, where sigma_n = 0 makes the ratio 0/0
+    local = float(max(np.max(sx_fill[:-1] / sx_pass[:-1]),
+                      np.max(sx[:, :-1] / sx_pass[:-1])))
     return {
         "eta_bar_filling": th.eta_filling,
         "u1_bar_first_passive": th.u1_first_passive,
@@ -102,11 +108,11 @@ def key_results(case, scan=161, points=801):
         "u1_bar_fully_passive": th.u1_fully_passive,
         "xi_bar_fully_passive": th.xi_fully_passive,
         "sigma_n_bar_max_filling": wf * float(np.max(sx_fill)),
-        "sigma_n_bar_max_passive": wf * float(np.max(sx_pass)),
-        "sigma_n_bar_peak": wf * sx_peak,
-        "z_bar_at_sigma_n_peak": z_peak,
-        "xi_bar_at_sigma_n_peak": xi_peak,
-        "u1_bar_at_sigma_n_peak": th.u1_of_xi(xi_peak),
+        "sigma_n_bar_max_passive": wf * sx_pass_max,
+        "sigma_n_bar_peak": wf * float(sx_peak),
+        "z_bar_at_sigma_n_peak": float(z_peak),
+        "xi_bar_at_sigma_n_peak": float(xi_peak),
+        "u1_bar_at_sigma_n_peak": th.u1_of_xi(float(xi_peak), float(eta_peak)),
         "overpressure_local": local,
-        "overpressure_global": sx_peak / float(np.max(sx_pass)),
+        "overpressure_global": float(sx_peak) / sx_pass_max,
     }
