@@ -94,8 +94,12 @@ class PlaneStrainFE:
         return np.bincount(self.dofs.ravel(), (self.BtW @ s.reshape(ne, nq * 3, 1))[..., 0]
                            .ravel(), minlength=self.ndofs)
 
+    def material_at(self, load):
+        """The material the return map uses at gravity factor ``load``."""
+        return self.material
+
     def evaluate(self, u, state, load):
-        sig, C, new = self.update(self.strains(u), state, self.material)
+        sig, C, new = self.update(self.strains(u), state, self.material_at(load))
         ne, nq = self.dx.shape
         ij = [(XX, XX), (ZZ, ZZ), (XX, ZZ)]
         D = np.stack([np.stack([C[:, a, b, k, l] for k, l in ij], axis=-1)

@@ -40,6 +40,7 @@ True
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import scipy.sparse as sp
@@ -50,10 +51,11 @@ from .assembly2d import XX, YY, ZZ, PlaneStrainFE
 from .mesh import wedge_mesh_for_case, write_mesh
 from .mohr_coulomb import MohrCoulomb
 
-# Apex tangent fraction when the case does not set [solver] apex_stiffness: in 2D
-# the cohesionless free surface puts whole patches at the apex in the first
-# filling increment, and 1e-6 D there leaves the Newton matrix near-singular. The
-# stresses (and so the converged state) do not depend on this value.
+# Apex tangent fraction during filling when the case does not set [solver]
+# apex_stiffness: in 2D the cohesionless free surface puts whole patches at the
+# apex in the first filling increment, and 1e-6 D there leaves the Newton matrix
+# near-singular. The stresses (and so the converged state) do not depend on this
+# value; discharge uses the case's value (WedgeFE.material_at).
 APEX_STIFFNESS_2D = 1e-2
 # Cohesion (in units of gamma z1) given to a cohesionless material in 2D. With
 # c = 0 the stress-free start of filling sends the Newton iterates near the free
@@ -103,11 +105,13 @@ class WedgeFE(PlaneStrainFE):
         self.case = case
         given = "apex_stiffness" in (case.raw or {}).get("solver", {})
         given_c = "cohesion_2d" in (case.raw or {}).get("solver", {})
+        self.cohesion_scales = case.c_bar == 0
         self.cohesion = case.c_bar if case.c_bar > 0 else (
             case.cohesion_2d if given_c else COHESION_2D)
+        # a given apex stiffness holds throughout; else APEX_STIFFNESS_2D while filling
+        self.apex_filling = case.apex_stiffness if given else APEX_STIFFNESS_2D
         material = MohrCoulomb(E=1.0, nu=case.nu, phi=case.phi, psi=case.psi, c=self.cohesion,
-                               apex_stiffness=case.apex_stiffness if given
-                               else APEX_STIFFNESS_2D)
+                               apex_stiffness=case.apex_stiffness)
         super().__init__(load_mesh(case, h, half), material, case.plasticity)
         self.tan_w = math.tan(math.radians(case.theta_w))
         self.tan_mu = case.tan_mu
@@ -224,6 +228,10 @@ class WedgeFE(PlaneStrainFE):
     def prescribed(self, u1):
         return u1 * self.coef
 
+    # the detour into the first increment: (fraction of the way from psi to phi,
+    # factor on the regularising cohesion) of each preliminary solve
+    START_DETOUR = ((1.0, 1.0), (0.5, 1.0))
+
     def start_predictor(self, newton, w0, state0, load, u1, guess=None):
         """A first guess for the first increment, from the virgin state.
 
@@ -235,22 +243,48 @@ class WedgeFE(PlaneStrainFE):
         detour fails too. (Using it on every retried increment as well was tried:
         it made a mu = phi run with the regularised wall law fail.)
         """
-        from dataclasses import replace
-
         from .increments import _Diverged
-        mat = self.material
+        mat, c = self.material, self.cohesion
         if not self.case.plasticity or mat.psi >= mat.phi:
             return guess
         w = guess
         try:
-            for psi in (mat.phi, 0.5 * (mat.phi + mat.psi)):
-                self.material = replace(mat, psi=psi)
+            for psi, c_factor in self.START_DETOUR:
+                self.material = replace(mat, psi=mat.psi + psi * (mat.phi - mat.psi))
+                self.cohesion = c * c_factor
                 w, *_ = newton.solve(w0, state0, load, u1, predictor=w)
         except _Diverged:
             w = guess
         finally:
-            self.material = mat
+            self.material, self.cohesion = mat, c
         return w
+
+    def material_at(self, load):
+        """The regularising cohesion grows with the gravity factor (c = load c_2d).
+
+        A cohesionless Mohr-Coulomb body under gravity alone is self-similar: the
+        state at load l is l times the state at load 1, so the filling increments
+        after the first are exact rescalings and the secant predictor lands on
+        them. A constant regularising cohesion broke that at small loads (at
+        load 0.07 it is 1.4 % of gamma l z1) and filling on 8k triangles failed
+        there; scaled with the load it keeps the self-similarity, and at the end of
+        filling (load 1, all of discharge) it is the reported cohesion_bar_used.
+        A real cohesion ([material] c > 0) is not scaled.
+
+        The apex tangent is APEX_STIFFNESS_2D of the elastic one while the gravity
+        ramps (load < 1), where whole free-surface patches sit at the apex and a
+        consistent (near-zero) apex tangent leaves Newton near-singular, and the
+        case's apex_stiffness (1e-6) from the end of filling on: there only a few
+        points are at the apex, and the inconsistent 1e-2 tangent slowed Newton's
+        tail to a linear rate of about 0.4 and stalled discharge increments at
+        relative residuals of 1e-8. The tangent does not change converged states.
+        """
+        changes = {}
+        if self.cohesion_scales:
+            changes["c"] = load * self.cohesion
+        if load < 1.0:
+            changes["apex_stiffness"] = self.apex_filling
+        return replace(self.material, **changes) if changes else self.material
 
     def friction(self, u_t):
         """g and dg/du_t: the mobilised fraction of tan(mu) against the slip u_t (< 0 down).
@@ -327,9 +361,8 @@ class WedgeFE(PlaneStrainFE):
         # zones from the nearest quadrature point: the projected plastic indicator
         # oscillates between vertex and midpoint values
         q = self._nearest_qp(order)
-        qs = sig[q]
         zone = np.where(mat["region"][q] != 0,
-                        np.where(qs[:, XX, XX] >= qs[:, ZZ, ZZ], "passive", "active"), "elastic")
+                        np.where(self.wall_passive(sig[q]), "passive", "active"), "elastic")
         z = self.wall_xz[1, order]
         # the outlet corner is a stress singularity and always plastic: stages and
         # interfaces are read above it
@@ -351,6 +384,24 @@ class WedgeFE(PlaneStrainFE):
                      sigma_x_bar=sx, sigma_y_bar=sy, zone=zone, eta_bar=eta, xi_bar=xi,
                      iterations=iterations, residual=residual, plastic_strain=ep,
                      residuals=tuple(residuals), sigma_n_bar=p_wall[order], fields=fields)
+
+    def wall_passive(self, sig):
+        """True where the right wall's normal stress exceeds the in-plane mean stress.
+
+        The slice theory calls a zone passive when sigma_x = k sigma_z, its principal
+        stresses with no shear. At a rough inclined wall the shear rotates the
+        principal axes: a plastic point with fully mobilised friction has its major
+        principal stress at omega = (mu + asin(sin mu / sin phi))/2 from the wall
+        normal in the passive state and at 90 deg + (mu - asin(...))/2 in the active
+        one (the two points of the Mohr circle with tau = tan(mu) sigma_n). With
+        theta_w + omega > 45 deg (30 + 31.6 for theta_w = 30, mu = 20, phi = 30)
+        the passive wall state has sigma_zz > sigma_xx, so comparing sigma_xx with
+        sigma_zz labelled it active. The wall-relative test is sigma_n > p, i.e. the
+        major axis within 45 deg of the wall normal. Compression positive.
+        """
+        c, s = math.cos(math.radians(self.case.theta_w)), math.sin(math.radians(self.case.theta_w))
+        snn = c * c * sig[:, XX, XX] - 2 * c * s * sig[:, XX, ZZ] + s * s * sig[:, ZZ, ZZ]
+        return snn >= 0.5 * (sig[:, XX, XX] + sig[:, ZZ, ZZ])
 
     def _nearest_qp(self, order):
         if getattr(self, "_near", None) is None:

@@ -76,10 +76,17 @@ def wall_values(case, state):
 
 def history_row(case, state):
     sn = state.wall_pressure(case.wall_factor)
-    i = int(np.argmax(sn))
+    # the 2D wall pressure is NaN at the outlet corner and singular next to it:
+    # its maximum is read above CORNER_Z_BAR, as the comparison does
+    ok = np.isfinite(sn)
+    if state.fields is not None:
+        from .model2d import CORNER_Z_BAR
+        ok &= state.z_bar > CORNER_Z_BAR
+    i = int(np.flatnonzero(ok)[np.argmax(sn[ok])])
     xi = state.xi_bar
     # the wall pressure at the moving interface (stage 2 only)
-    sn_xi = float(np.interp(xi, state.z_bar, sn)) if np.isfinite(xi) else float("nan")
+    sn_xi = (float(np.interp(xi, state.z_bar[ok], sn[ok])) if np.isfinite(xi)
+             else float("nan"))
     return {
         "step": state.step, "stage": state.stage,
         "u1": state.u1_bar * case.displacement_scale, "u1_bar": state.u1_bar,

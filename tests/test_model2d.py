@@ -91,6 +91,14 @@ def test_run_2d_writes_fields_that_pyvista_reads(case_file, tmp_path):
     assert grid.n_cells > 50
     assert (out / "axis.csv").read_text().startswith("step,u1_bar,z,z_bar,sigma_z")
     assert "sigma_n" in (out / "profiles.csv").read_text().splitlines()[0]
+    # history's maximum wall pressure is read above the outlet corner (where the 2D
+    # sigma_n is NaN at the corner point and singular next to it), as in the profiles
+    import csv
+    hist = list(csv.DictReader(open(out / "history.csv")))
+    prof = [r for r in csv.DictReader(open(out / "profiles.csv"))
+            if r["step"] == hist[-1]["step"] and float(r["z_bar"]) > 1.2]
+    assert all(math.isfinite(float(r["sigma_n_max_bar"])) for r in hist)
+    assert float(hist[-1]["sigma_n_max_bar"]) == max(float(r["sigma_n_bar"]) for r in prof)
 
 
 def test_wall_friction_not_below_phi_is_refused(case_file, tmp_path):
@@ -217,3 +225,53 @@ def test_start_predictor_enters_the_first_increment_through_associated_flow():
     assoc = WedgeFE(wedge_case(), h=0.3)
     assoc.material = type(assoc.material)(**{**assoc.material.__dict__, "psi": 30.0})
     assert assoc.start_predictor(newton, w0, st0, 0.2, 0.0) is None
+
+
+def test_filling_is_self_similar_with_the_load_scaled_cohesion():
+    """A cohesionless body under gravity alone scales with the load, and the
+    regularising cohesion grows with it (WedgeFE.material_at): w(l)/l is the same at
+    every filling load. Newton stops at a 1e-10 residual, so the bar is 1e-7."""
+    case = wedge_case(discharge={"u1_bar_max": 0.1, "steps": 1, "record": [0.1]})
+    fe = WedgeFE(case, h=0.3)
+    filling = [s for s, _, _ in run_increments(fe, loading_programme(case))
+               if s.u1_bar == 0.0]
+    assert len(filling) >= 3
+    ref = filling[-1]
+    for s in filling[:-1]:
+        scaled = s.w_bar / s.load_factor
+        assert np.abs(scaled - ref.w_bar).max() <= 1e-7 * np.abs(ref.w_bar).max()
+        assert np.abs(s.sigma_n_bar / s.load_factor - ref.sigma_n_bar)[1:].max() \
+            <= 1e-7 * np.nanmax(ref.sigma_n_bar)
+
+
+def test_passive_wall_points_have_the_mohr_circle_angle():
+    """At a plastic wall point with tau = tan(mu) sigma_n the major principal stress
+    sits omega = (mu + asin(sin mu / sin phi))/2 = 31.58 deg from the wall normal in
+    the passive state (the Mohr circle's point nearer sigma_1). The points labelled
+    passive in discharge must show it. They also have sigma_zz > sigma_xx, which is
+    why the label is wall-relative (WedgeFE.wall_passive). Bar 1.5 deg on the median:
+    the projected vertex stress is a P1 smoothing of quadrature values up to h/3
+    off the wall (measured 0.2-0.5 deg off on h = 0.2)."""
+    case = case_from_dict({
+        "hopper": {"theta_w": 30.0, "wall_friction": 20.0, "z1": 1.0, "z2": 5.0},
+        "material": {"E": 1.0, "nu": 1 / 3, "phi": 30.0, "psi": 0.0, "c": 0.0, "gamma": 1.0},
+        "discharge": {"u1_bar_max": 4.0, "steps": 8, "record": [4.0]}, "model": {"kind": "2d"}})
+    fe = WedgeFE(case, h=0.2)
+    last = [s for s, r, _ in run_increments(fe, loading_programme(case)) if r][-1]
+    mu, phi, th = (math.radians(a) for a in (20.0, 30.0, 30.0))
+    omega = math.degrees(0.5 * (mu + math.asin(math.sin(mu) / math.sin(phi))))
+    f = last.fields
+    p, S = f["points"], f["point_data"]["stress"].reshape(-1, 3, 3)
+    n = np.array([math.cos(th), -math.sin(th)])
+    angles, vertical_major = [], []
+    on_wall = {round(z, 9): zone for z, zone in zip(last.z_bar, last.zone)}
+    for i in np.flatnonzero(np.isclose(p[:, 0], p[:, 2] * math.tan(th), atol=1e-9)):
+        if p[i, 2] <= 1.2 or on_wall.get(round(p[i, 2], 9)) != "passive":
+            continue
+        s2 = S[i][np.ix_([0, 2], [0, 2])]
+        v = np.linalg.eigh(s2)[1][:, 1]
+        angles.append(math.degrees(math.acos(min(1.0, abs(v @ n)))))
+        vertical_major.append(s2[1, 1] > s2[0, 0])
+    assert len(angles) >= 4, "no passive zone on the wall at u1_bar = 4"
+    assert abs(np.median(angles) - omega) <= 1.5, (np.median(angles), omega)
+    assert all(vertical_major)
