@@ -35,9 +35,8 @@ def timed(name, fun):
     return wrapper
 
 
-def case_for(steps, cohesion):
+def case_for(steps):
     return case_from_dict({
-        "solver": {"cohesion_2d": cohesion},
         "hopper": {"theta_w": 30.0, "wall_friction": 20.0, "z1": 1.0, "z2": 5.0},
         "material": {"E": 1.0, "nu": 1 / 3, "phi": 30.0, "psi": 0.0, "c": 0.0, "gamma": 1.0},
         "discharge": {"u1_bar_max": 4.0, "steps": steps}, "model": {"kind": "2d"}})
@@ -50,8 +49,7 @@ def h_for(triangles, case):
 
 
 def bench(triangles, steps):
-    # the regularising cohesion that lets filling converge on this mesh (README)
-    case = case_for(steps, 1e-3 if triangles <= 3000 else 3e-3)
+    case = case_for(steps)
     fe = WedgeFE(case, h=h_for(triangles, case))
     fe.update = timed("return map", fe.update)
     fe.correction = timed("linear solve", fe.correction)

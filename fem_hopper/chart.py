@@ -1,7 +1,9 @@
-"""``fem-hopper chart``: the slice theory over a grid of (theta_w, mu, phi, N).
+"""``fem-hopper chart``: the slice theory (or the 1D FE) over a grid of (theta_w, mu, phi, N).
 
 A sweep file (TOML) lists the grid; every point is a normalised case (gamma = E =
-z1 = 1) run through the theory's key results, in parallel local processes. Writes
+z1 = 1) run through the theory's key results (or, with ``model = "1d"``, the 1D
+FE's, :mod:`fem_hopper.chart_fe`), in parallel local processes or on a Dask
+cluster. Writes
 ``chart.csv`` (one row a point; invalid points are kept, with the reason) and
 heat maps of the overpressure factors, the peak wall pressure over the filling
 maximum and over the EN 1991-4 discharge pressure, and the outlet displacement at
@@ -15,6 +17,7 @@ Example sweep::
     phi = [30.0, 35.0]
     N = [5.0, 15.0]
     nu = 0.3333333333333333      # optional, default 1/3
+    model = "theory"             # optional: "theory" (default) or "1d"
 """
 
 from __future__ import annotations
@@ -31,21 +34,26 @@ from .case import read_toml
 from .errors import CaseError, TheoryInvalidError
 
 AXES = ("theta_w", "wall_friction", "phi", "N")
+MODELS = ("theory", "1d")
 METRICS = ("overpressure_local", "overpressure_global", "peak_over_filling",
            "peak_over_en_discharge", "u1_bar_switch")
 
 
 def load_sweep(path):
-    """The grid of a sweep file, validated: {axis: [values]} and nu."""
+    """The grid of a sweep file, validated: ({axis: [values]}, nu, model)."""
     path = Path(path)
     data = read_toml(path, "sweep file")
     sweep = data.get("sweep")
     if not isinstance(sweep, dict):
         raise CaseError(f"{path}: needs a [sweep] table with {', '.join(AXES)}")
-    unknown = set(sweep) - set(AXES) - {"nu"}
+    unknown = set(sweep) - set(AXES) - {"nu", "model"}
     if unknown:
         raise CaseError(f"{path}: [sweep] unknown key '{min(unknown)}' "
-                        f"(allowed: {', '.join(AXES)}, nu)")
+                        f"(allowed: {', '.join(AXES)}, nu, model)")
+    model = sweep.get("model", "theory")
+    if model not in MODELS:
+        raise CaseError(f"{path}: [sweep] model = {model!r} is not one of "
+                        f"{', '.join(MODELS)}")
     grid = {}
     for axis in AXES:
         v = sweep.get(axis)
@@ -63,20 +71,41 @@ def load_sweep(path):
     nu = sweep.get("nu", 1 / 3)
     if not isinstance(nu, (int, float)) or not -1 < nu < 0.5:
         raise CaseError(f"{path}: [sweep] nu = {nu!r} is outside (-1, 0.5)")
-    return grid, float(nu)
+    return grid, float(nu), model
+
+
+def _case_of(theta_w, mu, phi, N, nu, **extra):
+    from .case import case_from_dict
+    return case_from_dict(dict({
+        "hopper": {"theta_w": theta_w, "wall_friction": mu, "z1": 1.0, "z2": N},
+        "material": {"E": 1.0, "nu": nu, "phi": phi, "psi": 0.0, "c": 0.0, "gamma": 1.0}},
+        **extra))
+
+
+def en_discharge_max(case):
+    """Max over the wall of EN 1991-4's discharge p_n (normalised), nan without F_e."""
+    from .en1991 import en_profiles
+    try:
+        _, prof = en_profiles(case, np.linspace(1.0, case.N, 201))
+    except ValueError:
+        return math.nan   # EN has no F_e for wall friction above phi
+    return float(np.max(prof["discharge"]["p_n"]))
 
 
 def point(args):
-    """Key results of one grid point (a dict); invalid points carry the reason."""
-    theta_w, mu, phi, N, nu = args
-    from .case import case_from_dict
-    from .en1991 import en_profiles
+    """Key results of one grid point (a dict); invalid points carry the reason.
+
+    ``args`` is (theta_w, mu, phi, N, nu) for the slice theory, or with a sixth
+    element "1d" for the 1D FE (:func:`fem_hopper.chart_fe.fe_point`).
+    """
+    theta_w, mu, phi, N, nu = args[:5]
+    if len(args) > 5 and args[5] == "1d":
+        from .chart_fe import fe_point
+        return fe_point(theta_w, mu, phi, N, nu)
     from .theory_model import key_results
     row = dict(zip(AXES, (theta_w, mu, phi, N)), valid=False, reason="")
     try:
-        case = case_from_dict({
-            "hopper": {"theta_w": theta_w, "wall_friction": mu, "z1": 1.0, "z2": N},
-            "material": {"E": 1.0, "nu": nu, "phi": phi, "psi": 0.0, "c": 0.0, "gamma": 1.0}})
+        case = _case_of(theta_w, mu, phi, N, nu)
         ok, why = case.theory_validity()
         if not ok:
             row["reason"] = why
@@ -87,26 +116,22 @@ def point(args):
     except (CaseError, TheoryInvalidError, ValueError) as exc:
         row["reason"] = str(exc)
         return row
-    try:
-        _, prof = en_profiles(case, np.linspace(1.0, N, 201))
-        en_max = float(np.max(prof["discharge"]["p_n"]))
-    except ValueError:
-        en_max = math.nan   # EN has no F_e for wall friction above phi
     row.update(valid=True, overpressure_local=kr["overpressure_local"],
                overpressure_global=kr["overpressure_global"],
                peak_over_filling=kr["sigma_n_bar_peak"] / kr["sigma_n_bar_max_filling"],
-               peak_over_en_discharge=kr["sigma_n_bar_peak"] / en_max,
+               peak_over_en_discharge=kr["sigma_n_bar_peak"] / en_discharge_max(case),
                u1_bar_switch=kr["u1_bar_first_passive"])
     return row
 
 
-def run_chart(grid, nu, workers=1, scheduler=None):
+def run_chart(grid, nu, workers=1, scheduler=None, model="theory"):
     """Rows of every grid point, in grid order.
 
     ``workers`` local processes, or, with ``scheduler`` (a Dask scheduler address,
-    e.g. ``tcp://host:8786``), the workers of an existing Dask cluster.
+    e.g. ``tcp://host:8786``), the workers of an existing Dask cluster. ``model``
+    is "theory" (the slice theory) or "1d" (the 1D FE, some 100x slower a point).
     """
-    pts = [(*p, nu) for p in itertools.product(*(grid[a] for a in AXES))]
+    pts = [(*p, nu, model) for p in itertools.product(*(grid[a] for a in AXES))]
     if scheduler:
         try:
             from dask.distributed import Client
@@ -120,7 +145,7 @@ def run_chart(grid, nu, workers=1, scheduler=None):
     return [point(p) for p in pts]
 
 
-def write_chart(rows, grid, out):
+def write_chart(rows, grid, out, model="theory"):
     out = Path(out)
     cols = list(AXES) + ["valid"] + list(METRICS) + ["reason"]
     with open(out / "chart.csv", "w", newline="") as f:
@@ -128,7 +153,7 @@ def write_chart(rows, grid, out):
         w.writerow(cols)
         for r in rows:
             w.writerow([r.get(c, "") for c in cols])
-    return [heat_map(rows, grid, m, out / f"{m}.png") for m in METRICS]
+    return [heat_map(rows, grid, m, out / f"{m}.png", model) for m in METRICS]
 
 
 def _ticks(n, most=8):
@@ -136,7 +161,7 @@ def _ticks(n, most=8):
     return list(range(0, n, max(1, math.ceil(n / most))))
 
 
-def heat_map(rows, grid, metric, path):
+def heat_map(rows, grid, metric, path, model="theory"):
     """theta_w across, wall friction up, one panel per (phi, N); invalid points crossed."""
     import matplotlib
     matplotlib.use("Agg")
@@ -176,7 +201,9 @@ def heat_map(rows, grid, metric, path):
             ax.set_xlabel("theta_w [deg]", fontsize=7)
             ax.set_ylabel("mu [deg]", fontsize=7)
     fig.colorbar(im, cax=fig.add_axes([0.87, 0.2, 0.025, 0.6]), label=metric)
-    fig.suptitle(f"{metric} (slice theory; x: invalid, theory refused)", fontsize=9)
+    what = "slice theory; x: invalid, theory refused" if model == "theory" else \
+        "1D FE; x: invalid, the run failed"
+    fig.suptitle(f"{metric} ({what})", fontsize=9)
     fig.savefig(path, dpi=100)
     plt.close(fig)
     return path.name

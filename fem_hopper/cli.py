@@ -247,7 +247,7 @@ def cmd_compare(args):
 def cmd_chart(args):
     from .chart import load_sweep, run_chart, write_chart
     from .output import prepare_out_dir
-    grid, nu = load_sweep(args.sweep)
+    grid, nu, model = load_sweep(args.sweep)
     if args.workers < 1:
         return _err(f"--workers {args.workers} is not >= 1")
     problem = prepare_out_dir(args.out, args.force, own=("chart.csv",))
@@ -258,12 +258,12 @@ def cmd_chart(args):
     if not args.quiet:
         where = f"the Dask cluster at {args.scheduler}" if args.scheduler else \
             f"{args.workers} worker(s)"
-        print(f"chart: {n} grid points on {where}", file=sys.stderr)
+        print(f"chart: {n} grid points ({model}) on {where}", file=sys.stderr)
     try:
-        rows = run_chart(grid, nu, args.workers, args.scheduler)
+        rows = run_chart(grid, nu, args.workers, args.scheduler, model)
     except OSError as exc:
         return _err(f"--scheduler {args.scheduler}: cannot reach the Dask scheduler ({exc})")
-    write_chart(rows, grid, args.out)
+    write_chart(rows, grid, args.out, model)
     if not args.quiet:
         valid = sum(r["valid"] for r in rows)
         print(f"chart: {valid}/{n} points valid, {time.perf_counter() - t0:.1f} s, results in "

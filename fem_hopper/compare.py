@@ -4,8 +4,8 @@ Writes ``comparison.csv`` (z_bar and sigma_n_bar of each model at each recorded
 state, on a common grid), ``compare_NNNN.png`` (the three wall pressures per
 state), and ``comparison.md``: the differences (max, and at the peak) and how far
 the 2D stress departs from depending on z alone (the spread of sigma_z across
-the width, the width-mean of sigma_z against the slice's sigma_z, the shear on
-the axis). Normalised units, compression positive. The 2D outlet corner is a
+the width, the width-mean of sigma_z against the slice's sigma_z, the shear at
+mid-width). Normalised units, compression positive. The 2D outlet corner is a
 stress singularity: 2D differences are taken over z_bar > 1.2.
 """
 
@@ -25,6 +25,17 @@ from .theory_model import recorded_steps, run_theory
 
 MODELS = ("theory", "1d", "2d")
 GRID = 201
+# the top part of the wall, z_bar > 1 + TOP_FRACTION (N - 1), is reported apart: the
+# 2D wall pressure falls off towards the free surface sooner than the slice's
+TOP_FRACTION = 0.75
+
+
+def intervals(z, zone):
+    """Runs of equal zone labels along the wall as 'label a-b' strings, bottom first."""
+    z, zone = np.asarray(z), np.asarray(zone)
+    cuts = np.flatnonzero(zone[1:] != zone[:-1]) + 1
+    starts, ends = np.r_[0, cuts], np.r_[cuts - 1, len(z) - 1]
+    return ", ".join(f"{zone[a]} {z[a]:.3g}-{z[b]:.3g}" for a, b in zip(starts, ends))
 
 
 def _recorded(case, model):
@@ -54,20 +65,25 @@ def _on_grid(z, zs, values):
 def width_profile(fields, levels):
     """Across-width statistics of the 2D field at rows of vertices near ``levels``.
 
-    Returns rows (z_bar, mean sigma_zz over the width, (max - min)/mean of sigma_zz).
+    Returns rows (z_bar, mean sigma_zz over the width, (max - min)/mean of sigma_zz,
+    |tau_xz|/sigma_zz at mid-width). The slice theory has no shear inside a slice;
+    on the axis the 2D shear vanishes by symmetry (the full-width test shows it to
+    round-off), so it is read half way to the wall.
     """
     p = fields["points"]
-    szz = fields["point_data"]["stress"][:, 8]
+    szz, sxz = fields["point_data"]["stress"][:, 8], fields["point_data"]["stress"][:, 2]
     zs = np.unique(np.round(p[:, 2], 10))
     out = []
     for lev in levels:
         z = zs[np.argmin(np.abs(zs - lev))]
-        row = np.isclose(p[:, 2], z)
-        x, s = p[row, 0], szz[row]
+        row = np.isclose(p[:, 2], z) & (p[:, 0] >= -1e-12)
+        x, s, t = p[row, 0], szz[row], sxz[row]
         o = np.argsort(x)
-        x, s = x[o], s[o]
+        x, s, t = x[o], s[o], t[o]
         mean = float(np.trapezoid(s, x) / (x[-1] - x[0])) if x[-1] > x[0] else float(s.mean())
-        out.append((float(z), mean, float((s.max() - s.min()) / abs(mean))))
+        xm = 0.5 * x[-1]
+        mid = abs(float(np.interp(xm, x, t))) / abs(float(np.interp(xm, x, s)))
+        out.append((float(z), mean, float((s.max() - s.min()) / abs(mean)), mid))
     return out
 
 
@@ -108,16 +124,19 @@ def _metrics(case, i, u1, z, away, sn, st):
     levels = 1 + (case.N - 1) * np.array([0.25, 0.5, 0.75])
     wp = width_profile(st2d.fields, levels)
     sz1 = {round(lev, 6): float(np.interp(lev, st1d.z_bar, st1d.sigma_z_bar)) for lev in levels}
-    axis = st2d.fields["axis"]
+    top = z > 1 + TOP_FRACTION * (case.N - 1)
+    body = away & ~top
     return {
         "state": i, "u1_bar": u1,
+        "regions": {name: (float(np.abs(d2 - th)[sel].max() / scale),
+                           float(np.median((d2 - th)[sel]) / scale))
+                    for name, sel in (("body", body), ("top", top))},
+        "zones": {m: intervals(st[m].z_bar, st[m].zone) for m in ("theory", "2d")},
         "max_1d_vs_theory": float(np.abs(d1 - th).max() / scale),
         "max_2d_vs_theory": float(np.abs(d2 - th)[away].max() / scale),
         "max_2d_vs_1d": float(np.abs(d2 - d1)[away].max() / np.abs(d1).max()),
         "peak": {m: (float(sn[m][k[m]]), float(z[k[m]])) for m in MODELS},
         "width": wp,
-        "axis_shear": float(np.abs(axis["tau_xz_bar"]).max()
-                            / max(np.abs(axis["sigma_z_bar"]).max(), 1e-300)),
         "sigma_z_1d_at_levels": sz1,
     }
 
@@ -133,19 +152,38 @@ def _write_md(case, out, table, failures):
             lines += [(f"**The {m} run stopped early**: {why}. Only the states it reached "
                       "are compared."), ""]
     lines += [("| state | u1_bar | 1D vs theory | 2D vs theory | 2D vs 1D | peak theory (z) "
-              "| peak 1D (z) | peak 2D (z) | 2D shear on axis / sigma_z |"),
-              "|---|---|---|---|---|---|---|---|---|"]
+              "| peak 1D (z) | peak 2D (z) |"),
+              "|---|---|---|---|---|---|---|---|"]
     for r in table:
         pk = " | ".join(f"{r['peak'][m][0]:.4g} ({r['peak'][m][1]:.3g})" for m in MODELS)
         lines.append(f"| {r['state']} | {r['u1_bar']:.4g} | {r['max_1d_vs_theory']:.2%} | "
-                     f"{r['max_2d_vs_theory']:.2%} | {r['max_2d_vs_1d']:.2%} | {pk} | "
-                     f"{r['axis_shear']:.3g} |")
+                     f"{r['max_2d_vs_theory']:.2%} | {r['max_2d_vs_1d']:.2%} | {pk} |")
     lines += ["", "Differences: max over z of |a - b| / max |reference| (theory, or 1D).", "",
+              (f"2D against the theory in the body of the wall ({CORNER_Z_BAR:g} < z_bar <= "
+               f"{1 + TOP_FRACTION * (case.N - 1):.3g}) and near the free surface (above), "
+               "as max |2D - theory| and the median of 2D - theory, over max |theory|:"), "",
+              "| state | body max | body median | top max | top median |",
+              "|---|---|---|---|---|"]
+    for r in table:
+        (bm, bd), (tm, td) = r["regions"]["body"], r["regions"]["top"]
+        lines.append(f"| {r['state']} | {bm:.1%} | {bd:+.1%} | {tm:.1%} | {td:+.1%} |")
+    lines += ["", ("Zones along the wall (2D: labelled relative to the wall, passive where "
+                   "sigma_n exceeds the in-plane mean stress; the outlet corner is always "
+                   "plastic):"), ""]
+    for r in table:
+        lines += [f"* state {r['state']}: theory: {r['zones']['theory']}",
+                  f"  2D: {r['zones']['2d']}"]
+    lines += ["",
               "## Does the 2D stress depend on z alone?", "",
               ("| state | z_bar | 2D width-mean sigma_zz | 1D sigma_z | 2D (max - min)/mean of "
-              "sigma_zz across the width |"), "|---|---|---|---|---|"]
+              "sigma_zz across the width | 2D tau_xz/sigma_zz at mid-width |"),
+              "|---|---|---|---|---|---|"]
     for r in table:
-        for (zl, mean, spread), s1 in zip(r["width"], r["sigma_z_1d_at_levels"].values()):
-            lines.append(f"| {r['state']} | {zl:.3g} | {mean:.4g} | {s1:.4g} | {spread:.2%} |")
+        for (zl, mean, spread, mid), s1 in zip(r["width"], r["sigma_z_1d_at_levels"].values()):
+            lines.append(f"| {r['state']} | {zl:.3g} | {mean:.4g} | {s1:.4g} | {spread:.2%} "
+                         f"| {mid:.3g} |")
+    lines += ["", ("On the axis the 2D shear vanishes by symmetry (a full-width run "
+                   "reproduces the half model and has tau_xz = 0 there to round-off, "
+                   "tests/test_model2d.py); the slice theory has none inside a slice.")]
     lines.append("")
     (out / "comparison.md").write_text("\n".join(lines))

@@ -65,20 +65,22 @@ class Newton:
         m = self.model
         return max(_norm(load * m.weight), _norm(R[m.bottom]), 1e-300)
 
-    def solve(self, w0, state0, load, u1, predictor=None):
+    def solve(self, w0, state0, load, u1, predictor=None, max_iterations=None):
         """Newton from the converged (w0, state0) to (load, u1).
 
         ``predictor`` is a first guess of w at the new load (it must carry the new
         outlet value); without it the first correction carries the prescribed
-        outlet increment through the tangent. Returns w, trial, its, res, residuals.
+        outlet increment through the tangent. ``max_iterations`` overrides the
+        driver's limit. Returns w, trial, its, res, residuals.
         """
         m = self.model
+        limit = max_iterations or self.max_iterations
         bottom = m.bottom
         w = w0.copy() if predictor is None else predictor.copy()
         R, K, trial = m.evaluate(w, state0, load)
         dwb = m.prescribed(u1) - w[bottom]
         residuals = []
-        for it in range(1, self.max_iterations + 1):
+        for it in range(1, limit + 1):
             dw = m.correction(K, R, dwb)
             dwb = 0.0 * dwb
             if not np.all(np.isfinite(dw)):
@@ -100,8 +102,8 @@ class Newton:
         if residuals[-1] <= MECHANISM_FACTOR * self.tol:
             raise _Diverged(f"equilibrium reached (relative residual {residuals[-1]:.3g}) but "
                             f"the displacement correction did not settle in "
-                            f"{self.max_iterations} iterations: a mechanism", mechanism=True)
-        raise _Diverged(f"no convergence in {self.max_iterations} iterations "
+                            f"{limit} iterations: a mechanism", mechanism=True)
+        raise _Diverged(f"no convergence in {limit} iterations "
                         f"(relative residual {residuals[-1]:.3g})")
 
     def _line_search(self, w, dw, R, state0, load, first, floor):
@@ -192,7 +194,11 @@ def run_increments(model, targets, tol=1e-10, max_iterations=25, max_cutbacks=10
                 # from the virgin state: the model's own way into the first increment
                 guess = model.start_predictor(newton, w, state, nl, nu, guess)
             try:
-                w_new, trial, its, res, seq = newton.solve(w, state, nl, nu, predictor=guess)
+                # the virgin-state increment gets twice the iterations: its start is
+                # the worst predictor, and with the 2D apex tangent its tail is linear
+                w_new, trial, its, res, seq = newton.solve(
+                    w, state, nl, nu, predictor=guess,
+                    max_iterations=2 * max_iterations if step == 0 else None)
             except _Diverged as exc:
                 cuts += 1
                 ds *= 0.5

@@ -55,8 +55,11 @@ from .mohr_coulomb import MohrCoulomb
 # apex_stiffness: in 2D the cohesionless free surface puts whole patches at the
 # apex in the first filling increment, and 1e-6 D there leaves the Newton matrix
 # near-singular. The stresses (and so the converged state) do not depend on this
-# value; discharge uses the case's value (WedgeFE.material_at).
+# value. From the end of filling on the tangent is APEX_STIFFNESS_2D_DISCHARGE:
+# 1e-2 made Newton's tail linear there, and 1e-6 stalled more runs than 1e-4
+# (WedgeFE.material_at).
 APEX_STIFFNESS_2D = 1e-2
+APEX_STIFFNESS_2D_DISCHARGE = 1e-4
 # Cohesion (in units of gamma z1) given to a cohesionless material in 2D. With
 # c = 0 the stress-free start of filling sends the Newton iterates near the free
 # surface into tension, where every point returns to the apex and the iteration
@@ -108,10 +111,12 @@ class WedgeFE(PlaneStrainFE):
         self.cohesion_scales = case.c_bar == 0
         self.cohesion = case.c_bar if case.c_bar > 0 else (
             case.cohesion_2d if given_c else COHESION_2D)
-        # a given apex stiffness holds throughout; else APEX_STIFFNESS_2D while filling
+        # a given apex stiffness holds throughout; else APEX_STIFFNESS_2D while
+        # filling and APEX_STIFFNESS_2D_DISCHARGE after
         self.apex_filling = case.apex_stiffness if given else APEX_STIFFNESS_2D
         material = MohrCoulomb(E=1.0, nu=case.nu, phi=case.phi, psi=case.psi, c=self.cohesion,
-                               apex_stiffness=case.apex_stiffness)
+                               apex_stiffness=case.apex_stiffness if given
+                               else APEX_STIFFNESS_2D_DISCHARGE)
         super().__init__(load_mesh(case, h, half), material, case.plasticity)
         self.tan_w = math.tan(math.radians(case.theta_w))
         self.tan_mu = case.tan_mu
@@ -229,17 +234,21 @@ class WedgeFE(PlaneStrainFE):
         return u1 * self.coef
 
     # the detour into the first increment: (fraction of the way from psi to phi,
-    # factor on the regularising cohesion) of each preliminary solve
-    START_DETOUR = ((1.0, 1.0), (0.5, 1.0))
+    # factor on the regularising cohesion) of each preliminary solve. The first
+    # stage, associated flow with 10x the cohesion, is what let the first filling
+    # increment on 8k triangles converge (10 iterations; without it that stage
+    # already failed)
+    START_DETOUR = ((1.0, 10.0), (1.0, 1.0), (0.5, 1.0))
 
     def start_predictor(self, newton, w0, state0, load, u1, guess=None):
         """A first guess for the first increment, from the virgin state.
 
         With non-associated flow (psi < phi) plain Newton wanders on fine meshes,
         while with associated flow it converges. So the same increment, from the
-        same converged start (w0, state0), is solved first with psi = phi, then with
-        psi halfway, each from the last; the result is the predictor of the real
-        (psi) solve, which alone defines the new state. Returns ``guess`` if the
+        same converged start (w0, state0), is solved along ``START_DETOUR``: psi = phi
+        with 10x the regularising cohesion, psi = phi, then psi halfway, each from the
+        last; the result is the predictor of the real (psi) solve, which alone
+        defines the new state. Returns ``guess`` if the
         detour fails too. (Using it on every retried increment as well was tried:
         it made a mu = phi run with the regularised wall law fail.)
         """
@@ -273,11 +282,12 @@ class WedgeFE(PlaneStrainFE):
 
         The apex tangent is APEX_STIFFNESS_2D of the elastic one while the gravity
         ramps (load < 1), where whole free-surface patches sit at the apex and a
-        consistent (near-zero) apex tangent leaves Newton near-singular, and the
-        case's apex_stiffness (1e-6) from the end of filling on: there only a few
+        consistent (near-zero) apex tangent leaves Newton near-singular, and
+        APEX_STIFFNESS_2D_DISCHARGE from the end of filling on: there only a few
         points are at the apex, and the inconsistent 1e-2 tangent slowed Newton's
         tail to a linear rate of about 0.4 and stalled discharge increments at
-        relative residuals of 1e-8. The tangent does not change converged states.
+        relative residuals of 1e-8. A given [solver] apex_stiffness holds
+        throughout. The tangent does not change converged states.
         """
         changes = {}
         if self.cohesion_scales:

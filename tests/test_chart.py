@@ -65,3 +65,45 @@ def test_a_dask_cluster_gives_the_same_rows():
                                   dashboard_address=None) as cluster:
         rows = run_chart(grid, 1 / 3, scheduler=cluster.scheduler_address)
     assert rows == run_chart(grid, 1 / 3, workers=1)
+
+
+def test_1d_fe_chart_rows_match_the_theory_rows():
+    """The FE chart (model = "1d", 400 P2 elements) against the theory chart at the
+    same points. Bars: the local factor is the FE's value at its first quadrature
+    point, below the outlet where the theory's sits (measured 0.6-1.1 %; bar 2 %);
+    the global factor and the peak ratios take the max over quadrature points and
+    increments (measured 2-5e-4; bar 1e-3); the switch comes from the outlet-gap
+    estimator of check 3 (measured 4e-5 to 5e-4; bar 2e-3)."""
+    grid = {"theta_w": [15.0, 35.0], "wall_friction": [30.0, 15.0], "phi": [30.0],
+            "N": [15.0]}
+    grid_fe = dict(grid, theta_w=[15.0], wall_friction=[30.0])
+    theory = {(r["theta_w"], r["wall_friction"]): r for r in run_chart(grid, 1 / 3)}
+    rows = run_chart(grid_fe, 1 / 3, workers=1, model="1d")
+    rows += run_chart({"theta_w": [35.0], "wall_friction": [15.0], "phi": [40.0],
+                       "N": [5.0]}, 1 / 3, model="1d")
+    theory[(35.0, 15.0)] = run_chart({"theta_w": [35.0], "wall_friction": [15.0],
+                                      "phi": [40.0], "N": [5.0]}, 1 / 3)[0]
+    for fe in rows:
+        th = theory[(fe["theta_w"], fe["wall_friction"])]
+        assert fe["valid"] and th["valid"], (fe["reason"], th["reason"])
+        assert fe["overpressure_local"] == pytest.approx(th["overpressure_local"], rel=2e-2)
+        for m in ("overpressure_global", "peak_over_filling", "peak_over_en_discharge"):
+            assert fe[m] == pytest.approx(th[m], rel=1e-3), m
+        assert fe["u1_bar_switch"] == pytest.approx(th["u1_bar_switch"], rel=2e-3)
+
+
+def test_1d_fe_chart_covers_points_the_theory_refuses(tmp_path):
+    """phi = 15 deg with nu = 1/3: nu (1 + k) < 1, the theory refuses the point (the
+    outlet is active after filling); the FE runs it and the CLI marks the model."""
+    sweep = tmp_path / "s.toml"
+    sweep.write_text('[sweep]\ntheta_w = [30.0]\nwall_friction = [20.0]\nphi = [15.0]\n'
+                     'N = [5.0]\nmodel = "1d"\n')
+    r = cli("chart", sweep, "--out", tmp_path / "c")
+    assert r.returncode == 0, r.stderr
+    assert "(1d)" in r.stderr
+    row = next(csv.DictReader(open(tmp_path / "c" / "chart.csv")))
+    assert row["valid"] == "True", row["reason"]
+    assert float(row["overpressure_local"]) > 1 and float(row["u1_bar_switch"]) > 0
+    theory = run_chart({"theta_w": [30.0], "wall_friction": [20.0], "phi": [15.0],
+                        "N": [5.0]}, 1 / 3)[0]
+    assert not theory["valid"] and "active after filling" in theory["reason"]

@@ -275,3 +275,29 @@ def test_passive_wall_points_have_the_mohr_circle_angle():
     assert len(angles) >= 4, "no passive zone on the wall at u1_bar = 4"
     assert abs(np.median(angles) - omega) <= 1.5, (np.median(angles), omega)
     assert all(vertical_major)
+
+
+def test_full_width_model_is_symmetric_and_equals_the_half_model():
+    """The full-width mesh is the mirror image of the half mesh, so the full model
+    must reproduce the half model, give equal pressures on both walls and zero
+    shear on the axis, to round-off (measured 1e-14; bar 1e-10). This is the test
+    that the half model's axis condition (u_x = 0, free u_z) is the symmetry plane,
+    and that the full solution has not bifurcated into an asymmetric one."""
+    case = wedge_case()
+    runs = {half: [s for s, r, _ in run_increments(WedgeFE(case, h=0.3, half=half),
+                                                   loading_programme(case)) if r]
+            for half in (True, False)}
+    tw = math.tan(math.radians(30.0))
+    for a, b in zip(runs[True], runs[False]):
+        sel = a.z_bar > 1.2
+        scale = np.abs(a.sigma_n_bar[sel]).max()
+        assert np.abs(np.interp(a.z_bar[sel], b.z_bar, b.sigma_n_bar)
+                      - a.sigma_n_bar[sel]).max() <= 1e-10 * scale
+        p, sn = b.fields["points"], b.fields["sigma_n_wall_bar"]
+        right = np.isclose(p[:, 0], p[:, 2] * tw, atol=1e-9) & np.isfinite(sn)
+        left = np.isclose(p[:, 0], -p[:, 2] * tw, atol=1e-9) & np.isfinite(sn)
+        r, l = np.argsort(p[right, 2]), np.argsort(p[left, 2])
+        assert np.allclose(p[right, 2][r], p[left, 2][l])
+        assert np.abs(sn[right][r] - sn[left][l]).max() <= 1e-10 * scale
+        ax = b.fields["axis"]
+        assert np.abs(ax["tau_xz_bar"]).max() <= 1e-10 * np.abs(ax["sigma_z_bar"]).max()

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..estimators import u1_first_passive
 from ..slice_theory import SliceTheory
 from ..theory_model import key_results
 from .common import fe_run, observed_order, paper_case, profile_errors
@@ -29,22 +30,6 @@ def record_points(th, kr):
     pts.append(("peak wall pressure", kr["u1_bar_at_sigma_n_peak"]))
     pts.append(("stage 3", 1.1 * th.u1_fully_passive))
     return sorted(pts, key=lambda p: p[1])
-
-
-def outlet_gap(k, z, sigma_z, sigma_x):
-    """k sigma_z - sigma_x extrapolated to z = 1 from the two lowest points."""
-    g = k * sigma_z[:2] - sigma_x[:2]
-    return float(g[0] + (1.0 - z[0]) * (g[1] - g[0]) / (z[1] - z[0]))
-
-
-def u1_first_passive(k, samples):
-    """u1 where the outlet gap reaches 0, extrapolated linearly from the last two
-    stage-1 samples (u1, z, sigma_z, sigma_x); sigma_z(1) is nearly linear in u1."""
-    if len(samples) < 2:
-        return float("nan")
-    (ua, *a), (ub, *b) = samples[-2:]
-    ga, gb = outlet_gap(k, *a), outlet_gap(k, *b)
-    return ua + ga * (ub - ua) / (ga - gb) if ga != gb else float("nan")
 
 
 def max_gap(k, sigma_z, sigma_x):

@@ -1,0 +1,106 @@
+"""One chart point from the 1D FE model (``[sweep] model = "1d"``).
+
+The same metrics as the theory's chart point, read off the FE's own states: the
+1D slice FE (P2, ``ELEMENTS`` elements) is run through filling and a discharge of
+``STEPS`` increments to past the fully passive state, and
+
+* the run stops at the first fully passive state (stage ``discharge-3``), whose
+  wall pressure is the steady passive one: the stresses stop changing there;
+* ``overpressure_local`` is the max over the discharge of sigma_n(z) over that
+  passive sigma_n(z), at the quadrature points where the passive value is above
+  1 % of its maximum (the ratio is 0/0 at the free surface);
+* ``overpressure_global``, ``peak_over_filling`` and ``peak_over_en_discharge`` use
+  the max over z of each state's sigma_n;
+* ``u1_bar_switch`` is where the yield gap k sigma_z - sigma_x, extrapolated to
+  the outlet, reaches zero, extrapolated from the last two increments before
+  the outlet zone turns passive (:mod:`fem_hopper.estimators`).
+
+Where the theory is valid, it only sets the schedule's end: the discharge runs
+to 1.2 times its fully passive u1_bar (elsewhere to ``U1_BAR_DEFAULT``), in
+``STEPS`` equal increments plus a geometric ladder of ``LADDER`` values from
+1e-3 of the end, which resolves the early discharge. A point whose run fails, or never becomes fully passive, is
+kept as invalid with the reason. Normalised units, compression positive.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .errors import CaseError, SolverError, TheoryInvalidError
+
+ELEMENTS = 400   # the 1D model's default mesh, the one the verification measures
+STEPS = 200
+U1_BAR_DEFAULT = 300.0
+PASSIVE_FLOOR = 0.01
+LADDER = 120
+
+
+def _schedule(case):
+    """(u1_bar_max, extra recorded u1_bar values) of a chart point's discharge.
+
+    The recorded values, a geometric ladder from 1e-3 u1_bar_max, refine the early
+    discharge where the switch happens; they are hit exactly by the increments.
+    """
+    from .slice_theory import SliceTheory
+    u_max = U1_BAR_DEFAULT
+    ok, _ = case.theory_validity()
+    if ok:
+        try:
+            u_max = 1.2 * SliceTheory.from_case(case).u1_fully_passive
+        except TheoryInvalidError:
+            pass
+    return u_max, [float(u) for u in np.geomspace(1e-3 * u_max, u_max, LADDER)[:-1]]
+
+
+def _switch(case, states):
+    """u1_bar where the outlet first yields passively (the verification's estimator:
+    the yield gap extrapolated to z = 1, then linearly in u1 from the last two
+    discharge increments before the outlet zone turns passive)."""
+    from .estimators import u1_first_passive
+    elastic = []
+    for s in states:
+        if s.zone[0] == "passive":
+            return u1_first_passive(case.k, elastic)
+        elastic.append((s.u1_bar, s.z_bar, s.sigma_z_bar, s.sigma_x_bar))
+    return math.nan
+
+
+def fe_point(theta_w, mu, phi, N, nu):
+    """The chart row of one grid point from the 1D FE."""
+    from .chart import AXES, _case_of, en_discharge_max
+    from .increments import loading_programme, run_increments
+    from .model1d import SliceFE
+    row = dict(zip(AXES, (theta_w, mu, phi, N)), valid=False, reason="")
+    try:
+        base = _case_of(theta_w, mu, phi, N, nu)
+        u_max, record = _schedule(base)
+        case = _case_of(theta_w, mu, phi, N, nu,
+                        discharge={"u1_bar_max": u_max, "steps": STEPS, "record": record},
+                        model={"kind": "1d", "elements": ELEMENTS})
+        states = []
+        for s, _, _ in run_increments(SliceFE(case), loading_programme(case), case.tolerance,
+                                      case.max_iterations, case.max_cutbacks):
+            states.append(s)
+            if s.stage == "discharge-3":
+                break   # fully passive: the stresses stop changing
+    except (CaseError, SolverError, ValueError) as exc:
+        row["reason"] = str(exc)
+        return row
+    if states[-1].stage != "discharge-3":
+        row["reason"] = f"not fully passive by u1_bar = {u_max:.6g}"
+        return row
+    wf = case.wall_factor
+    sn = np.array([s.wall_pressure(wf) for s in states])
+    discharge = np.array([s.u1_bar > 0 for s in states])
+    passive = sn[-1]
+    use = passive > PASSIVE_FLOOR * passive.max()
+    peak = sn[discharge].max()
+    row.update(valid=True,
+               overpressure_local=float((sn[discharge][:, use] / passive[use]).max()),
+               overpressure_global=float(peak / passive.max()),
+               peak_over_filling=float(peak / sn[~discharge][-1].max()),
+               peak_over_en_discharge=float(peak / en_discharge_max(case)),
+               u1_bar_switch=float(_switch(case, [s for s in states if s.u1_bar > 0])))
+    return row
