@@ -136,10 +136,14 @@ def cmd_run(args):
     writer = RunWriter(out, case, model)
     progress = Progress(args.quiet, total)
     status, reason, where, code, kind = "completed", "", "", 0, ""
+    switches = []   # increments reached by a branch switch past a bifurcation (2D)
     try:
         for state, recorded, cuts in gen:
             writer.add(state, recorded, cuts)
             progress(state)
+            if math.isfinite(state.branch_eigenvalue):
+                switches.append({"u1_bar": state.u1_bar,
+                                 "eigenvalue": state.branch_eigenvalue})
     except SolverError as exc:
         status, reason, where, code, kind = "failed", str(exc), exc.where, 1, exc.kind
     except KeyboardInterrupt:
@@ -151,7 +155,8 @@ def cmd_run(args):
         from .model2d import COHESION_2D
         given = "cohesion_2d" in case.raw.get("solver", {})
         extra = dict(extra or {}, cohesion_bar_used=case.c_bar if case.c_bar > 0
-                     else (case.cohesion_2d if given else COHESION_2D))
+                     else (case.cohesion_2d if given else COHESION_2D),
+                     branch_switches=switches)
     summary = writer.finish(status, reason, where, results, extra)
     reference = None
     if model != "theory" and status == "completed" and case.theory_validity()[0]:

@@ -42,18 +42,20 @@ def _recorded(case, model):
     """Recorded States of one model (end of filling first) and the failure, if any."""
     if model == "theory":
         rec = recorded_steps(case)
-        return [s for s in run_theory(case) if s.step in rec], ""
+        return [s for s in run_theory(case) if s.step in rec], "", []
     fe = SliceFE(with_overrides(case, kind="1d")) if model == "1d" else \
         WedgeFE(with_overrides(case, kind="2d"))
-    out = []
+    out, switches = [], []
     try:
         for s, recorded, _ in run_increments(fe, loading_programme(case), case.tolerance,
                                              case.max_iterations, case.max_cutbacks):
             if recorded:
                 out.append(s)
+            if np.isfinite(s.branch_eigenvalue):
+                switches.append(s.u1_bar)
     except SolverError as exc:
-        return out, f"{exc} ({exc.where})"
-    return out, ""
+        return out, f"{exc} ({exc.where})", switches
+    return out, "", switches
 
 
 def _on_grid(z, zs, values):
@@ -112,7 +114,7 @@ def run_compare(case, out):
         w = csv.writer(f)
         w.writerow(["state", "u1_bar", "z_bar"] + [f"sigma_n_bar_{m}" for m in MODELS])
         w.writerows(rows)
-    _write_md(case, out, table, {m: res[m][1] for m in MODELS})
+    _write_md(case, out, table, {m: res[m][1] for m in MODELS}, res["2d"][2])
     return table
 
 
@@ -141,7 +143,7 @@ def _metrics(case, i, u1, z, away, sn, st):
     }
 
 
-def _write_md(case, out, table, failures):
+def _write_md(case, out, table, failures, switches=()):
     lines = [f"# Slice theory, 1D and 2D on {case.title or case.source}", "",
              (f"theta_w = {case.theta_w:g} deg, mu = {case.wall_friction:g} deg, "
              f"phi = {case.phi:g} deg, nu = {case.nu:g}, N = {case.N:g}. Normalised units "
@@ -151,6 +153,11 @@ def _write_md(case, out, table, failures):
         if why:
             lines += [(f"**The {m} run stopped early**: {why}. Only the states it reached "
                       "are compared."), ""]
+    if switches:
+        lines += [("**The 2d run switched branch** at a bifurcation (a near-zero or "
+                   "negative eigenvalue of its tangent; summary.json of a run lists them) "
+                   "at u1_bar = "
+                   + ", ".join(f"{u:.4g}" for u in switches) + "."), ""]
     lines += [("| state | u1_bar | 1D vs theory | 2D vs theory | 2D vs 1D | peak theory (z) "
               "| peak 1D (z) | peak 2D (z) |"),
               "|---|---|---|---|---|---|---|---|"]

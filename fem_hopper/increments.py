@@ -22,7 +22,7 @@ Convergence of an iteration needs both
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import scipy.sparse.linalg as spla
@@ -137,6 +137,31 @@ def sparse_correction(K, R, free, bottom, dwb):
     return dw
 
 
+# after the cut-backs, a branch switch is tried over this fraction of the target
+BRANCH_FRACTION = 0.25
+
+
+def _branch_switch(newton, model, w, state, prev_state, load, nl, nu, max_iterations):
+    """((w, trial, its, res, residuals), eigenvalue) past a bifurcation, or None.
+
+    A model with ``branch_predictors(w, prev_state, load, u1)`` offers
+    (eigenvalue, predictor) pairs: the converged state (w, reached from
+    prev_state) pushed along the critical mode of its tangent, where that tangent
+    is (nearly) singular. Each is tried from the converged (w, state) in turn.
+    Plain cut-back cannot pass a bifurcation: the mode that loses its stiffness
+    is not driven by the outlet, so arc-length on u1 would not help either.
+    """
+    if not hasattr(model, "branch_predictors"):
+        return None
+    for eig, pred in model.branch_predictors(w, prev_state, load, nu):
+        try:
+            return newton.solve(w, state, nl, nu, predictor=pred,
+                                max_iterations=max_iterations), eig
+        except _Diverged:
+            continue
+    return None
+
+
 class _Diverged(Exception):
     def __init__(self, message, mechanism=False):
         super().__init__(message)
@@ -182,6 +207,7 @@ def run_increments(model, targets, tol=1e-10, max_iterations=25, max_cutbacks=10
     load, u1 = 0.0, 0.0
     step = 0
     last = None  # (dw, dload, du1) of the last converged increment, for the predictor
+    prev_state, branch = state, None   # the state the last increment started from
     for target in targets:
         l0, u0 = load, u1
         done, ds, cuts = 0.0, 1.0, 0
@@ -202,18 +228,29 @@ def run_increments(model, targets, tol=1e-10, max_iterations=25, max_cutbacks=10
             except _Diverged as exc:
                 cuts += 1
                 ds *= 0.5
-                if cuts > max_cutbacks:
+                if cuts <= max_cutbacks:
+                    continue
+                frac = min(1.0, done + BRANCH_FRACTION)
+                nl, nu = l0 + frac * (target.load - l0), u0 + frac * (target.u1 - u0)
+                found = _branch_switch(newton, model, w, state, prev_state, load, nl, nu,
+                                       2 * max_iterations)
+                if found is None:
                     raise SolverError(
                         f"increment to load {nl:.6g}, u1_bar {nu:.6g} failed after "
                         f"{max_cutbacks} cut-backs: {exc}",
                         where=f"step {step + 1}, from u1_bar {u1:.6g} (load {load:.6g}) "
                               f"towards u1_bar {target.u1:.6g} (load {target.load:.6g})",
                         kind="mechanism" if exc.mechanism else "solver") from None
-                continue
+                (w_new, trial, its, res, seq), branch = found
+                ds = BRANCH_FRACTION
             last = (w_new - w, nl - load, nu - u1)
+            prev_state = state
             w, load, u1, done = w_new, nl, nu, frac
             state = {"eps_p": trial["eps_p"], "region": trial["region"]}
             step += 1
             landed = frac == 1.0
-            yield (model.make_state(w, trial, step, target.filling, u1, load, its, res, seq),
-                   landed and target.recorded, cuts if landed else 0)
+            made = model.make_state(w, trial, step, target.filling, u1, load, its, res, seq)
+            if branch is not None:
+                made = replace(made, branch_eigenvalue=branch)
+                branch = None
+            yield made, landed and target.recorded, cuts if landed else 0

@@ -59,6 +59,10 @@ from .mohr_coulomb import MohrCoulomb
 # 1e-2 made Newton's tail linear there, and 1e-6 stalled more runs than 1e-4
 # (WedgeFE.material_at).
 APEX_STIFFNESS_2D = 1e-2
+# a branch switch is tried when the tangent's eigenvalue nearest 0 is real and
+# below this fraction of the elastic one: past a bifurcation (negative), or so
+# close before it that the increments cannot reach it
+BRANCH_EIGEN_FRACTION = 0.2
 APEX_STIFFNESS_2D_DISCHARGE = 1e-4
 # Cohesion (in units of gamma z1) given to a cohesionless material in 2D. With
 # c = 0 the stress-free start of filling sends the Newton iterates near the free
@@ -295,6 +299,51 @@ class WedgeFE(PlaneStrainFE):
         if load < 1.0:
             changes["apex_stiffness"] = self.apex_filling
         return replace(self.material, **changes) if changes else self.material
+
+    # amplitudes of the push along the critical mode, in units of max |w|
+    BRANCH_AMPLITUDES = (1e-3, -1e-3, 1e-2, -1e-2)
+
+    def branch_predictors(self, w, prev_state, load, u1):
+        """(eigenvalue, predictor) pairs for a branch switch at the converged w.
+
+        The tangent of the increment that reached w (evaluated from prev_state)
+        is reduced to the free, wall-tangential dofs. If its eigenvalue nearest 0
+        is real and below ``BRANCH_EIGEN_FRACTION`` of the elastic one, the state
+        is at a bifurcation (past it when negative): non-associated flow loses
+        uniqueness under outlet control, and the critical mode is not driven by
+        the outlet. The predictors push w along that mode by ``BRANCH_AMPLITUDES``
+        times max |w| (1e-4 failed; 1e-3 and 1e-2 converged in 12-27 iterations
+        on compare_t15_mu30_phi40), with the outlet at u1. Empty otherwise.
+        """
+        _, K, _ = self.evaluate(w, prev_state, load)
+        Kr = (self.P @ K @ self.T).tocsc()
+        try:
+            # a fixed start vector: ARPACK's random one made the mode, and so the
+            # switch, differ from run to run
+            vals, vecs = spla.eigs(Kr, k=1, sigma=0, v0=np.ones(Kr.shape[0]))
+        except (RuntimeError, spla.ArpackError):
+            return []
+        lam = complex(vals[0])
+        if abs(lam.imag) > 1e-8 * abs(lam.real) or lam.real >= BRANCH_EIGEN_FRACTION * \
+                self._elastic_eigenvalue():
+            return []
+        mode = np.real(self.T @ vecs[:, 0])
+        mode /= np.abs(mode).max()
+        out = []
+        for a in self.BRANCH_AMPLITUDES:
+            p = w + a * np.abs(w).max() * mode
+            p[self.bottom] = self.prescribed(u1)
+            out.append((lam.real, p))
+        return out
+
+    def _elastic_eigenvalue(self):
+        """Eigenvalue nearest 0 of the reduced elastic tangent (the stiffness scale)."""
+        if getattr(self, "_lam_el", None) is None:
+            _, K, _ = self.evaluate(np.zeros(self.ndofs), self.initial_state(), 0.0)
+            Kr = (self.P @ K @ self.T).tocsc()
+            self._lam_el = abs(complex(spla.eigs(Kr, k=1, sigma=0, v0=np.ones(Kr.shape[0]),
+                                                 return_eigenvectors=False)[0]))
+        return self._lam_el
 
     def friction(self, u_t):
         """g and dg/du_t: the mobilised fraction of tan(mu) against the slip u_t (< 0 down).

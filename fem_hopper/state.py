@@ -42,6 +42,9 @@ class State:
     # the wall factor, the slice models' relation) and its whole-domain fields
     sigma_n_bar: np.ndarray | None = None
     fields: dict | None = field(default=None, repr=False)
+    # the critical eigenvalue of the tangent when this increment was reached by a
+    # branch switch at a bifurcation (increments.py), else nan
+    branch_eigenvalue: float = float("nan")
 
     def wall_pressure(self, wall_factor):
         """sigma_n_bar at z_bar: the model's own, or wall_factor * sigma_x_bar."""

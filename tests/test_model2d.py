@@ -301,3 +301,34 @@ def test_full_width_model_is_symmetric_and_equals_the_half_model():
         assert np.abs(sn[right][r] - sn[left][l]).max() <= 1e-10 * scale
         ax = b.fields["axis"]
         assert np.abs(ax["tau_xz_bar"]).max() <= 1e-10 * np.abs(ax["sigma_z_bar"]).max()
+
+
+def test_discharge_passes_a_bifurcation_by_a_branch_switch(tmp_path):
+    """theta_w = 15, mu = 30, phi = 40 deg (examples/compare_t15_mu30_phi40.toml, the
+    same increments up to u1_bar = 5.736): at u1_bar = 5.2655 the tangent of the
+    converged state has a negative real eigenvalue (measured -9.5e-4) and plain
+    cut-back stalls, since the critical mode is not driven by the outlet. The run
+    must pass it by a branch switch that summary.json reports, and the switched
+    state must be close to the last one before it (a branch next to the old path,
+    not a jump: the max sigma_n moves by 1.7e-5 of its maximum at this switch and
+    by 1e-3 and 3e-3 at the two later ones of the full run; bar 5 %)."""
+    import json
+    from pathlib import Path
+    src = Path(__file__).resolve().parent.parent / "examples" / "compare_t15_mu30_phi40.toml"
+    text = src.read_text().replace("u1_bar_max = 14.34", "u1_bar_max = 5.736") \
+        .replace("steps = 60", "steps = 24").replace("record = [0.3089, 6.114, 14.34]",
+                                                     "record = [0.3089]")
+    case = tmp_path / "c.toml"
+    case.write_text(text)
+    r = cli("run", case, "--model", "2d", "--out", tmp_path / "o", "--quiet")
+    assert r.returncode == 0, r.stderr
+    summary = json.loads((tmp_path / "o" / "summary.json").read_text())
+    switches = summary["branch_switches"]
+    assert switches and all(s["eigenvalue"] < 0 for s in switches)
+    assert switches[0]["u1_bar"] == pytest.approx(5.3252, abs=1e-3)
+    import csv
+    hist = list(csv.DictReader(open(tmp_path / "o" / "history.csv")))
+    u = [float(h["u1_bar"]) for h in hist]
+    sn = [float(h["sigma_n_max_bar"]) for h in hist]
+    k = u.index(min(u, key=lambda x: abs(x - switches[0]["u1_bar"])))
+    assert abs(sn[k] - sn[k - 1]) <= 0.05 * max(sn)
