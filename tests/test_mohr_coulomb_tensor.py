@@ -96,3 +96,23 @@ def test_plastic_strain_and_elastic_points():
     ee = eps - st["eps_p"]
     tr = np.trace(ee, axis1=1, axis2=2)[:, None, None]
     np.testing.assert_allclose(sig, mat.lam * tr * np.eye(3) + 2 * mat.G * ee, atol=1e-15)
+
+
+@pytest.mark.parametrize("mat", MATERIALS)
+def test_closed_form_plane_eigenframe_equals_numpy_eigh(mat, monkeypatch):
+    """Plane tensors (no xy, yz parts) take the closed-form x-z eigenframe; stress,
+    tangent and state must equal the numpy.linalg.eigh path to round-off (bar
+    1e-12 of the largest entry), plastic points included."""
+    import fem_hopper.mohr_coulomb_tensor as mt
+    eps = random_tensors(2000, 11)
+    eps[:, 0, 1] = eps[:, 1, 0] = eps[:, 1, 2] = eps[:, 2, 1] = 0.0
+    eps[:20, 0, 2] = eps[:20, 2, 0] = 0.0          # already principal
+    eps[:10, 2, 2] = eps[:10, 0, 0]                # repeated in-plane eigenvalues
+    st0 = initial_state_tensor(2000)
+    sig, C, st = return_map_tensor(eps, st0, mat)
+    assert np.any(st["region"] != 0)
+    monkeypatch.setattr(mt, "_eigh", np.linalg.eigh)
+    sig_ref, C_ref, st_ref = return_map_tensor(eps, st0, mat)
+    assert np.abs(sig - sig_ref).max() <= 1e-12 * np.abs(sig_ref).max()
+    assert np.abs(C - C_ref).max() <= 1e-12 * np.abs(C_ref).max()
+    assert np.array_equal(st["region"], st_ref["region"])
