@@ -9,7 +9,10 @@ the prescribed dofs at outlet displacement u1), ``initial_state()`` and
 and ``bottom`` (the prescribed dofs); :func:`sparse_correction` serves models
 with a sparse K and plain Dirichlet dofs. The driver walks a list of load targets
 (gravity factor, u1_bar), halving an increment that fails up to
-``max_cutbacks`` times and then continuing with the requested increments.
+``max_cutbacks`` times and then continuing with the requested increments. When
+the halvings are used up, a model with ``branch_predictors`` gets one more try: a
+branch switch at a bifurcation (:func:`_branch_switch`); the State it yields
+carries the critical eigenvalue in ``branch_eigenvalue``.
 
 Convergence of an iteration needs both
 
@@ -230,14 +233,16 @@ def run_increments(model, targets, tol=1e-10, max_iterations=25, max_cutbacks=10
                 ds *= 0.5
                 if cuts <= max_cutbacks:
                     continue
+                failed = (nl, nu)
                 frac = min(1.0, done + BRANCH_FRACTION)
-                nl, nu = l0 + frac * (target.load - l0), u0 + frac * (target.u1 - u0)
+                nl, nu = (target.load, target.u1) if frac == 1.0 else (
+                    l0 + frac * (target.load - l0), u0 + frac * (target.u1 - u0))
                 found = _branch_switch(newton, model, w, state, prev_state, load, nl, nu,
                                        2 * max_iterations)
                 if found is None:
                     raise SolverError(
-                        f"increment to load {nl:.6g}, u1_bar {nu:.6g} failed after "
-                        f"{max_cutbacks} cut-backs: {exc}",
+                        f"increment to load {failed[0]:.6g}, u1_bar {failed[1]:.6g} failed "
+                        f"after {max_cutbacks} cut-backs: {exc}",
                         where=f"step {step + 1}, from u1_bar {u1:.6g} (load {load:.6g}) "
                               f"towards u1_bar {target.u1:.6g} (load {target.load:.6g})",
                         kind="mechanism" if exc.mechanism else "solver") from None
