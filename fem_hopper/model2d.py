@@ -370,9 +370,46 @@ class WedgeFE(PlaneStrainFE):
         g, dg = self.friction(self.Tw.T @ u)
         rn = self.Nw.T @ R
         R = R + self.Tw @ (self.tan_mu * g * rn)
+        if self.case.wall_law == "full":
+            return R, self._fold_rows(K, g), trial
+        return R, self._fold_sparse(K, g, rn, dg), trial
+
+    def _fold_sparse(self, K, g, rn, dg):
+        """K + Tw diag(tan mu g) Nw^T K + Tw diag(tan mu rn dg) Tw^T (any wall law)."""
         K = K + self.Tw @ sp.diags(self.tan_mu * g) @ (self.Nw.T @ K) \
             + self.Tw @ sp.diags(self.tan_mu * rn * dg) @ self.Tw.T
-        return R, K.tocsr(), trial
+        return K.tocsr()
+
+    def _fold_rows(self, K, g):
+        """The same fold for the full law (dg = 0), in place on K's own pattern.
+
+        A wall node's x and z rows have the same columns (the vector element
+        couples both components to the same dofs), so Nw^T K is a combination of
+        two aligned rows and adding it back along the tangent keeps K's pattern:
+        no sparse products, which cost as much as the return map at 2k triangles.
+        """
+        if getattr(self, "_rows", None) is None:
+            ptr, idx = K.indptr, K.indices
+            px, pz, node = [], [], []
+            for j, (ix, iz) in enumerate(self.wall_nodes):
+                a = np.arange(ptr[ix], ptr[ix + 1])
+                b = np.arange(ptr[iz], ptr[iz + 1])
+                assert np.array_equal(idx[a], idx[b]), "wall rows differ in pattern"
+                px.append(a)
+                pz.append(b)
+                node.append(np.full(a.size, j))
+            node = np.concatenate(node) if node else np.zeros(0, int)
+            tw = np.asarray(self.Tw.sum(axis=1)).ravel()   # each dof row holds one entry
+            self._rows = (np.concatenate(px) if px else np.zeros(0, int),
+                          np.concatenate(pz) if pz else np.zeros(0, int), node,
+                          tw[self.wall_nodes[:, 0]], tw[self.wall_nodes[:, 1]],
+                          self.wall_normals[:, 0], self.wall_normals[:, 1])
+        px, pz, node, tx, tz, nx, nz = self._rows
+        d = K.data
+        w = self.tan_mu * g[node] * (nx[node] * d[px] + nz[node] * d[pz])
+        d[px] += tx[node] * w
+        d[pz] += tz[node] * w
+        return K
 
     def equations(self, R):
         return self.P @ R

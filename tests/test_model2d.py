@@ -332,3 +332,23 @@ def test_discharge_passes_a_bifurcation_by_a_branch_switch(tmp_path):
     sn = [float(h["sigma_n_max_bar"]) for h in hist]
     k = u.index(min(u, key=lambda x: abs(x - switches[0]["u1_bar"])))
     assert abs(sn[k] - sn[k - 1]) <= 0.05 * max(sn)
+
+
+def test_in_place_friction_fold_equals_the_sparse_products():
+    """The full law's fold of the friction into K on K's own pattern (_fold_rows)
+    must equal the sparse-product form (_fold_sparse, used by the regularised law)
+    at a plastic, sliding state: bar 1e-13 of max |K| (round-off of one fold)."""
+    from fem_hopper.assembly2d import PlaneStrainFE
+    case = wedge_case()
+    fe = WedgeFE(case, h=0.3)
+    run = list(run_increments(fe, loading_programme(case)))
+    assert run[-1][0].u1_bar == pytest.approx(1.0)
+    u = np.random.default_rng(5).normal(size=fe.ndofs) * 0.05
+    _, K0, trial = PlaneStrainFE.evaluate(fe, u, fe.initial_state(), 1.0)
+    assert np.any(trial["region"] != 0)
+    R0 = PlaneStrainFE.evaluate(fe, u, fe.initial_state(), 1.0)[0]
+    g, dg = fe.friction(fe.Tw.T @ u)
+    sparse = fe._fold_sparse(K0.copy(), g, fe.Nw.T @ R0, dg)
+    rows = fe._fold_rows(K0.copy(), g)
+    assert abs(sparse - rows).max() <= 1e-13 * abs(sparse).max()
+    assert abs(rows - K0).max() > 0   # the fold does act
