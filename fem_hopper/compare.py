@@ -35,7 +35,8 @@ def intervals(z, zone):
     z, zone = np.asarray(z), np.asarray(zone)
     cuts = np.flatnonzero(zone[1:] != zone[:-1]) + 1
     starts, ends = np.r_[0, cuts], np.r_[cuts - 1, len(z) - 1]
-    return ", ".join(f"{zone[a]} {z[a]:.3g}-{z[b]:.3g}" for a, b in zip(starts, ends))
+    return ", ".join(f"{zone[a]} {z[a]:.3g}" + (f"-{z[b]:.3g}" if b > a else "")
+                     for a, b in zip(starts, ends))
 
 
 def _recorded(case, model):

@@ -352,3 +352,10 @@ def test_in_place_friction_fold_equals_the_sparse_products():
     rows = fe._fold_rows(K0.copy(), g)
     assert abs(sparse - rows).max() <= 1e-13 * abs(sparse).max()
     assert abs(rows - K0).max() > 0   # the fold does act
+
+
+def test_zone_intervals_merge_runs_along_the_wall():
+    from fem_hopper.compare import intervals
+    z = np.array([1.0, 1.5, 2.0, 2.5, 3.0])
+    zone = np.array(["passive", "passive", "elastic", "active", "active"])
+    assert intervals(z, zone) == "passive 1-1.5, elastic 2, active 2.5-3"
