@@ -251,7 +251,7 @@ def test_passive_wall_points_have_the_mohr_circle_angle():
     passive in discharge must show it. They also have sigma_zz > sigma_xx, which is
     why the label is wall-relative (WedgeFE.wall_passive). Bar 1.5 deg on the median:
     the projected vertex stress is a P1 smoothing of quadrature values up to h/3
-    off the wall (measured 0.2-0.5 deg off on h = 0.2)."""
+    off the wall (measured 30.4-31.8 deg, median 31.49, on h = 0.2)."""
     case = case_from_dict({
         "hopper": {"theta_w": 30.0, "wall_friction": 20.0, "z1": 1.0, "z2": 5.0},
         "material": {"E": 1.0, "nu": 1 / 3, "phi": 30.0, "psi": 0.0, "c": 0.0, "gamma": 1.0},
