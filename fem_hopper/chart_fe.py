@@ -18,8 +18,9 @@ The same metrics as the theory's chart point, read off the FE's own states: the
 Where the theory is valid, it only sets the schedule's end: the discharge runs
 to 1.2 times its fully passive u1_bar (elsewhere to ``U1_BAR_DEFAULT``), in
 ``STEPS`` equal increments plus a geometric ladder of ``LADDER`` values from
-1e-3 of the end, which resolves the early discharge. A point whose run fails, or never becomes fully passive, is
-kept as invalid with the reason. Normalised units, compression positive.
+1e-3 of the end, which resolves the early discharge. A point whose run fails, or
+never becomes fully passive, is kept as invalid with the reason. Normalised
+units, compression positive.
 """
 
 from __future__ import annotations

@@ -74,7 +74,8 @@ def width_profile(fields, levels):
     round-off), so it is read half way to the wall.
     """
     p = fields["points"]
-    szz, sxz = fields["point_data"]["stress"][:, 8], fields["point_data"]["stress"][:, 2]
+    stress = fields["point_data"]["stress"]
+    szz, sxz = stress[:, 8], stress[:, 2]
     zs = np.unique(np.round(p[:, 2], 10))
     out = []
     for lev in levels:

@@ -59,20 +59,21 @@ from .mohr_coulomb import MohrCoulomb
 # 1e-2 made Newton's tail linear there, and 1e-6 stalled more runs than 1e-4
 # (WedgeFE.material_at).
 APEX_STIFFNESS_2D = 1e-2
+APEX_STIFFNESS_2D_DISCHARGE = 1e-4
 # a branch switch is tried when the tangent's eigenvalue nearest 0 is real and
 # below this fraction of the elastic one: past a bifurcation (negative), or so
 # close before it that the increments cannot reach it
 BRANCH_EIGEN_FRACTION = 0.2
-APEX_STIFFNESS_2D_DISCHARGE = 1e-4
 # Cohesion (in units of gamma z1) given to a cohesionless material in 2D. With
 # c = 0 the stress-free start of filling sends the Newton iterates near the free
 # surface into tension, where every point returns to the apex and the iteration
 # runs away on fine meshes; a cohesion of 1e-3 gamma z1 lets those points stay
 # elastic on the way. It shifts the yield surface by 2 c cos(phi) ~ 2e-3 of the
 # stress at one outlet depth; tests/test_model2d.py measures its effect on the
-# wall pressure (halving it changes sigma_n by < 1e-3 relative). Finer meshes
-# need more: filling on h = 0.042 (8k triangles) converges with 3e-3, not 1e-3;
-# ``[solver] cohesion_2d`` sets it.
+# wall pressure (halving it changes sigma_n by < 1e-3 relative). While filling it
+# grows with the gravity factor (WedgeFE.material_at); with that and the start
+# detour, filling on 8k triangles converges with this value. ``[solver]
+# cohesion_2d`` sets it.
 COHESION_2D = 1e-3
 # the wall above this z_bar is clear of the outlet corner's singularity
 CORNER_Z_BAR = 1.2
@@ -262,8 +263,8 @@ class WedgeFE(PlaneStrainFE):
             return guess
         w = guess
         try:
-            for psi, c_factor in self.START_DETOUR:
-                self.material = replace(mat, psi=mat.psi + psi * (mat.phi - mat.psi))
+            for towards_phi, c_factor in self.START_DETOUR:
+                self.material = replace(mat, psi=mat.psi + towards_phi * (mat.phi - mat.psi))
                 self.cohesion = c * c_factor
                 w, *_ = newton.solve(w0, state0, load, u1, predictor=w)
         except _Diverged:
@@ -316,18 +317,14 @@ class WedgeFE(PlaneStrainFE):
         on compare_t15_mu30_phi40), with the outlet at u1. Empty otherwise.
         """
         _, K, _ = self.evaluate(w, prev_state, load)
-        Kr = (self.P @ K @ self.T).tocsc()
         try:
-            # a fixed start vector: ARPACK's random one made the mode, and so the
-            # switch, differ from run to run
-            vals, vecs = spla.eigs(Kr, k=1, sigma=0, v0=np.ones(Kr.shape[0]))
+            lam, vec = self._nearest_eigenpair(K)
         except (RuntimeError, spla.ArpackError):
             return []
-        lam = complex(vals[0])
         if abs(lam.imag) > 1e-8 * abs(lam.real) or lam.real >= BRANCH_EIGEN_FRACTION * \
                 self._elastic_eigenvalue():
             return []
-        mode = np.real(self.T @ vecs[:, 0])
+        mode = np.real(self.T @ vec)
         mode /= np.abs(mode).max()
         out = []
         for a in self.BRANCH_AMPLITUDES:
@@ -336,13 +333,19 @@ class WedgeFE(PlaneStrainFE):
             out.append((lam.real, p))
         return out
 
+    def _nearest_eigenpair(self, K):
+        """Eigenvalue nearest 0 of the reduced tangent P K T, and its (reduced) vector."""
+        Kr = (self.P @ K @ self.T).tocsc()
+        # a fixed start vector: ARPACK's random one made the mode, and so the
+        # switch, differ from run to run
+        vals, vecs = spla.eigs(Kr, k=1, sigma=0, v0=np.ones(Kr.shape[0]))
+        return complex(vals[0]), vecs[:, 0]
+
     def _elastic_eigenvalue(self):
         """Eigenvalue nearest 0 of the reduced elastic tangent (the stiffness scale)."""
         if getattr(self, "_lam_el", None) is None:
             _, K, _ = self.evaluate(np.zeros(self.ndofs), self.initial_state(), 0.0)
-            Kr = (self.P @ K @ self.T).tocsc()
-            self._lam_el = abs(complex(spla.eigs(Kr, k=1, sigma=0, v0=np.ones(Kr.shape[0]),
-                                                 return_eigenvectors=False)[0]))
+            self._lam_el = abs(self._nearest_eigenpair(K)[0])
         return self._lam_el
 
     def friction(self, u_t):

@@ -23,30 +23,15 @@ from __future__ import annotations
 import numpy as np
 
 from .errors import TheoryInvalidError
-from .slice_elastic import zone_constants
+from .slice_elastic import ElasticZone, zone_constants
 from .slice_plastic import PlasticZone
-from .slice_theory import NEAR_BAND
+from .slice_theory import _XTOL, NEAR_BAND
 
-# absolute tolerance on eta, as the scalar brentq in SliceTheory
-_XTOL = 1e-13
-
-
-def elastic_constants(theory, eta):
-    """(C1, C2) of the E zones continuous in both stresses with P' at each eta."""
+def elastic_zones(theory, eta):
+    """The E zones continuous in both stresses with P' at each eta (array constants)."""
     s = theory.top.sigma_z(eta)
-    return zone_constants(theory.basis, eta, s, theory.k * s)
-
-
-def _stresses(theory, C1, C2, z):
-    b = theory.basis
-    m1, m2, sp, xp = b.modes(z)
-    return C1 * m1 + C2 * m2 + sp, C1 * b.r1 * m1 + C2 * b.r2 * m2 + xp
-
-
-def _tangency(theory, C1, C2, z):
-    b = theory.basis
-    d1, d2, dp, dq = b.mode_derivatives(z)
-    return theory.k * (C1 * d1 + C2 * d2 + dp) - (C1 * b.r1 * d1 + C2 * b.r2 * d2 + dq)
+    C1, C2 = zone_constants(theory.basis, eta, s, theory.k * s)
+    return ElasticZone(theory.basis, C1, C2)
 
 
 def gap_quotient(theory, xi):
@@ -63,8 +48,8 @@ def gap_quotient(theory, xi):
     m1x, m2x, spx, xpx = b.modes(xi)
     g1, g2 = (k - b.r1) / (b.r2 - b.r1), (k - b.r2) / (b.r2 - b.r1)
     const = k * spx - xpx
-    Ct1, Ct2 = elastic_constants(theory, xi)
-    f_xi = -_tangency(theory, Ct1, Ct2, xi)
+    e = elastic_zones(theory, xi)
+    f_xi = -(k * e.dsigma_z(xi) - e.dsigma_x(xi))
     band = NEAR_BAND * xi
 
     def gap(eta):
@@ -108,8 +93,8 @@ def illinois(f, a, b, fa, fb, xtol, maxiter=200):
     """Roots of the elementwise function f in the brackets [a, b], fa fb < 0.
 
     The Illinois variant of regula falsi (superlinear for a continuous f, never
-    leaves the bracket); elements whose fa is already non-negative are left at a. A plain numpy
-    loop: scipy's elementwise find_root costs 3x more here.
+    leaves the bracket); elements whose fa is already non-negative are left at a.
+    A plain numpy loop: scipy's elementwise find_root costs 3x more here.
     """
     a, b, fa, fb = (np.array(v, dtype=float) for v in (a, b, fa, fb))
     side = np.zeros(a.shape, dtype=int)
@@ -141,12 +126,12 @@ def sigma_x_profiles(theory, xi, eta, z):
     Also returns sigma_x at xi and at eta (both continuous there), so that a
     maximum sitting on an interface is not missed between grid points.
     """
-    C1, C2 = elastic_constants(theory, eta)
-    s_xi = _stresses(theory, C1, C2, xi)[0]
+    e = elastic_zones(theory, eta)
+    s_xi = e.sigma_z(xi)
     col = (slice(None), None)
     bottom = PlasticZone(theory.alpha1, theory.k, xi[col], s_xi[col], theory.nu, theory.M)
     Z = np.asarray(z, float)[None, :]
-    elastic = _stresses(theory, C1[col], C2[col], Z)[1]
+    elastic = ElasticZone(theory.basis, e.C1[col], e.C2[col]).sigma_x(Z)
     with np.errstate(over="ignore"):   # the bottom branch is discarded above xi
         sx = np.where(Z <= xi[col], bottom.sigma_x(Z),
                       np.where(Z <= eta[col], elastic, theory.top.sigma_x(Z)))
