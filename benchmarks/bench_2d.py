@@ -7,7 +7,13 @@ time per Newton iteration split into assembly, return mapping and linear solve,
 the iterations per increment, and (``--total``) the time for filling plus 100
 discharge increments to u1_bar = 4.
 
-    python benchmarks/bench_2d.py [--total] [--sizes 2000,8000,30000]
+    python benchmarks/bench_2d.py [--total] [--sizes 2000,8000,30000] [--psi 0]
+
+The seed's psi = 0 (incompressible plastic flow) does not get past the first
+discharge increment on 8k triangles: a near-surface layer at neutral loading
+makes Newton chatter (README, "2D on fine meshes with psi = 0"). ``--psi 15`` measures the
+same solver on a problem it can finish. The times per iteration divide by
+every Newton iteration made, failed attempts included.
 """
 
 import argparse
@@ -23,11 +29,13 @@ from fem_hopper.increments import loading_programme, run_increments
 from fem_hopper.model2d import WedgeFE
 
 CLOCK = defaultdict(float)
+CALLS = defaultdict(int)
 
 
 def timed(name, fun):
     def wrapper(*args, **kwargs):
         t0 = time.perf_counter()
+        CALLS[name] += 1
         try:
             return fun(*args, **kwargs)
         finally:
@@ -35,10 +43,10 @@ def timed(name, fun):
     return wrapper
 
 
-def case_for(steps):
+def case_for(steps, psi=0.0):
     return case_from_dict({
         "hopper": {"theta_w": 30.0, "wall_friction": 20.0, "z1": 1.0, "z2": 5.0},
-        "material": {"E": 1.0, "nu": 1 / 3, "phi": 30.0, "psi": 0.0, "c": 0.0, "gamma": 1.0},
+        "material": {"E": 1.0, "nu": 1 / 3, "phi": 30.0, "psi": psi, "c": 0.0, "gamma": 1.0},
         "discharge": {"u1_bar_max": 4.0, "steps": steps}, "model": {"kind": "2d"}})
 
 
@@ -48,14 +56,15 @@ def h_for(triangles, case):
     return math.sqrt(2 * width * (case.z2 - case.z1) / triangles)
 
 
-def bench(triangles, steps):
-    case = case_for(steps)
+def bench(triangles, steps, psi):
+    case = case_for(steps, psi)
     fe = WedgeFE(case, h=h_for(triangles, case))
     fe.update = timed("return map", fe.update)
     fe.correction = timed("linear solve", fe.correction)
     evaluate = fe.evaluate
     fe.evaluate = timed("evaluate", evaluate)
     CLOCK.clear()
+    CALLS.clear()
     t0 = time.perf_counter()
     its, status = [], "completed"
     try:
@@ -65,13 +74,14 @@ def bench(triangles, steps):
     except SolverError as exc:
         status = f"stopped ({exc.kind}) at u1_bar {exc.where}"
     total = time.perf_counter() - t0
-    n_eval = max(1, sum(its))
+    n_eval = max(1, CALLS["linear solve"])   # one solve per Newton iteration
     assembly = CLOCK["evaluate"] - CLOCK["return map"]
-    print(f"{len(fe.mesh.t.T)} triangles, {fe.ndofs} dofs, {fe.nqp} quadrature points: "
-          f"{len(its)} increments, {status}")
+    print(f"{len(fe.mesh.t.T)} triangles, {fe.ndofs} dofs, {fe.nqp} quadrature points, "
+          f"psi {psi:g}: {len(its)} increments, {status}")
     print(f"  per Newton iteration: assembly {assembly / n_eval * 1e3:.1f} ms, return map "
           f"{CLOCK['return map'] / n_eval * 1e3:.1f} ms, linear solve "
-          f"{CLOCK['linear solve'] / n_eval * 1e3:.1f} ms (evaluations include line search)")
+          f"{CLOCK['linear solve'] / n_eval * 1e3:.1f} ms over {n_eval} iterations "
+          "(evaluations include line search)")
     print(f"  iterations per increment: mean {np.mean(its):.2f}, max {max(its)}; "
           f"total {total:.1f} s")
 
@@ -80,9 +90,10 @@ def main():
     p = argparse.ArgumentParser()
     p.add_argument("--total", action="store_true", help="filling + 100 discharge increments")
     p.add_argument("--sizes", default="2000,8000,30000")
+    p.add_argument("--psi", type=float, default=0.0, help="dilatancy angle (deg)")
     args = p.parse_args()
     for n in (int(x) for x in args.sizes.split(",")):
-        bench(n, 100 if args.total else 4)
+        bench(n, 100 if args.total else 4, args.psi)
 
 
 if __name__ == "__main__":

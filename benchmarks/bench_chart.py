@@ -42,7 +42,7 @@ def main():
                         "--out", str(out), "--workers", str(args.workers), "--quiet"],
                        check=True)
         wall = time.perf_counter() - t0
-        rows = list(csv.DictReader(open(out / "chart.csv")))
+        rows = list(csv.DictReader((out / "chart.csv").read_text().splitlines()))
     valid = sum(r["valid"] == "True" for r in rows)
     print(f"chart: {len(rows)} points ({valid} valid), {args.workers} worker(s): "
           f"{wall:.1f} s wall, {1e3 * wall * args.workers / len(rows):.1f} ms a point "

@@ -8,7 +8,11 @@ The same metrics as the theory's chart point, read off the FE's own states: the
   wall pressure is the steady passive one: the stresses stop changing there;
 * ``overpressure_local`` is the max over the discharge of sigma_n(z) over that
   passive sigma_n(z), at the quadrature points where the passive value is above
-  1 % of its maximum (the ratio is 0/0 at the free surface);
+  1 % of its maximum (the ratio is 0/0 at the free surface), and at the outlet
+  when it first yields, where the theory puts it: the ratio extrapolated to
+  z = 1 from the two lowest quadrature points, then in u1 from the last two
+  stage-1 increments to the switch (the first quadrature point alone read it
+  0.6-1.1 % low);
 * ``overpressure_global``, ``peak_over_filling`` and ``peak_over_en_discharge`` use
   the max over z of each state's sigma_n;
 * ``u1_bar_switch`` is where the yield gap k sigma_z - sigma_x, extrapolated to
@@ -98,10 +102,28 @@ def fe_point(theta_w, mu, phi, N, nu):
     passive = sn[-1]
     use = passive > PASSIVE_FLOOR * passive.max()
     peak = sn[discharge].max()
+    switch = float(_switch(case, [s for s in states if s.u1_bar > 0]))
+    local = float((sn[discharge][:, use] / passive[use]).max())
     row.update(valid=True,
-               overpressure_local=float((sn[discharge][:, use] / passive[use]).max()),
+               overpressure_local=float(np.nanmax([local, _outlet_local(states, sn, switch)])),
                overpressure_global=float(peak / passive.max()),
                peak_over_filling=float(peak / sn[~discharge][-1].max()),
                peak_over_en_discharge=float(peak / en_discharge_max(case)),
-               u1_bar_switch=float(_switch(case, [s for s in states if s.u1_bar > 0])))
+               u1_bar_switch=switch)
     return row
+
+
+def _outlet_local(states, sn, switch):
+    """sigma_n/sigma_n_passive at z = 1 at the switch (nan without one)."""
+    from .estimators import at_outlet, at_switch
+    if not math.isfinite(switch):
+        return math.nan
+    z = states[-1].z_bar
+    passive = at_outlet(z, sn[-1])
+    samples = []
+    for s, row in zip(states, sn):
+        if s.u1_bar > 0 and s.zone[0] == "passive":
+            break
+        if s.u1_bar > 0:
+            samples.append((s.u1_bar, at_outlet(s.z_bar, row) / passive))
+    return float(at_switch(switch, samples))

@@ -167,8 +167,13 @@ def cmd_run(args):
                      writer.recorded_states]
     write_plots(out, case, writer, model, reference)
     if status != "completed":
+        hint = ""
+        if status == "failed" and model == "2d" and case.psi == 0 and case.plasticity:
+            # measured: psi = 15 completes the compare runs that stop with psi = 0
+            hint = (" (2D with psi = 0 stalls on fine meshes and late in discharge: "
+                    "README, \"2D on fine meshes with psi = 0\")")
         print(f"error: run {status} at {where}: {reason}; the {len(writer.rows)} finished "
-              f"increments are in {out}", file=sys.stderr)
+              f"increments are in {out}{hint}", file=sys.stderr)
     elif not args.quiet:
         print(f"{model}: {len(writer.rows)} increments in {summary['elapsed_seconds']:.2f} s, "
               f"results in {out}", file=sys.stderr)

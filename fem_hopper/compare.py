@@ -20,8 +20,9 @@ from .case import with_overrides
 from .errors import SolverError
 from .increments import loading_programme, run_increments
 from .model1d import SliceFE
-from .model2d import CORNER_Z_BAR, WedgeFE
+from .model2d import WedgeFE
 from .theory_model import recorded_steps, run_theory
+from .wedge_states import CORNER_Z_BAR
 
 MODELS = ("theory", "1d", "2d")
 GRID = 201

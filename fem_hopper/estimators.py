@@ -16,10 +16,22 @@ Example
 from __future__ import annotations
 
 
+def at_outlet(z, values):
+    """``values`` extrapolated linearly to z = 1 from the two lowest points."""
+    return float(values[0] + (1.0 - z[0]) * (values[1] - values[0]) / (z[1] - z[0]))
+
+
 def outlet_gap(k, z, sigma_z, sigma_x):
     """k sigma_z - sigma_x extrapolated to z = 1 from the two lowest points."""
-    g = k * sigma_z[:2] - sigma_x[:2]
-    return float(g[0] + (1.0 - z[0]) * (g[1] - g[0]) / (z[1] - z[0]))
+    return at_outlet(z, k * sigma_z[:2] - sigma_x[:2])
+
+
+def at_switch(u1_switch, samples):
+    """The last two stage-1 samples (u1, value) extrapolated linearly to u1_switch."""
+    if len(samples) < 2:
+        return float("nan")
+    (ua, va), (ub, vb) = samples[-2:]
+    return va + (u1_switch - ua) * (vb - va) / (ub - ua)
 
 
 def u1_first_passive(k, samples):

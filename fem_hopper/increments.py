@@ -12,7 +12,9 @@ with a sparse K and plain Dirichlet dofs. The driver walks a list of load target
 ``max_cutbacks`` times and then continuing with the requested increments. When
 the halvings are used up, a model with ``branch_predictors`` gets one more try: a
 branch switch at a bifurcation (:func:`_branch_switch`); the State it yields
-carries the critical eigenvalue in ``branch_eigenvalue``.
+carries the critical eigenvalue in ``branch_eigenvalue``. A model whose
+``self_similar_start`` is true gets no cut-backs of its first increment
+(:func:`_self_similar`).
 
 Convergence of an iteration needs both
 
@@ -165,6 +167,18 @@ def _branch_switch(newton, model, w, state, prev_state, load, nl, nu, max_iterat
     return None
 
 
+def _self_similar(model):
+    """True when the model says its gravity problem scales with the load factor.
+
+    Then the first increment from the virgin state at load l is l times the one
+    at load 1, Newton iterates included (a cohesionless body, or a cohesion
+    scaled with the load, under fully mobilised friction): halving it repeats
+    the same failure, so the driver stops at once instead of spending
+    ``max_cutbacks`` solves (10 minutes on 8k triangles) to learn nothing.
+    """
+    return bool(getattr(model, "self_similar_start", False))
+
+
 class _Diverged(Exception):
     def __init__(self, message, mechanism=False):
         super().__init__(message)
@@ -231,8 +245,15 @@ def run_increments(model, targets, tol=1e-10, max_iterations=25, max_cutbacks=10
             except _Diverged as exc:
                 cuts += 1
                 ds *= 0.5
-                if cuts <= max_cutbacks:
+                if cuts <= max_cutbacks and not (step == 0 and _self_similar(model)):
                     continue
+                if step == 0 and _self_similar(model):
+                    raise SolverError(
+                        f"first increment to load {nl:.6g} failed: {exc}; it starts from "
+                        "the virgin state of a self-similar problem, so a smaller "
+                        "increment repeats the same iterations scaled and cut-backs "
+                        "were not tried", where="step 1, from the virgin state",
+                        kind="solver") from None
                 failed = (nl, nu)
                 frac = min(1.0, done + BRANCH_FRACTION)
                 nl, nu = (target.load, target.u1) if frac == 1.0 else (

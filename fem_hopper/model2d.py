@@ -47,9 +47,11 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from skfem import Basis, ElementTriP2, FacetBasis, MeshTri
 
-from .assembly2d import XX, YY, ZZ, PlaneStrainFE
+from .assembly2d import PlaneStrainFE
 from .mesh import wedge_mesh_for_case, write_mesh
 from .mohr_coulomb import MohrCoulomb
+from .wedge_branch import WedgeBranch
+from .wedge_states import WedgeStates
 
 # Apex tangent fraction during filling when the case does not set [solver]
 # apex_stiffness: in 2D the cohesionless free surface puts whole patches at the
@@ -60,10 +62,6 @@ from .mohr_coulomb import MohrCoulomb
 # (WedgeFE.material_at).
 APEX_STIFFNESS_2D = 1e-2
 APEX_STIFFNESS_2D_DISCHARGE = 1e-4
-# a branch switch is tried when the tangent's eigenvalue nearest 0 is real and
-# below this fraction of the elastic one: past a bifurcation (negative), or so
-# close before it that the increments cannot reach it
-BRANCH_EIGEN_FRACTION = 0.2
 # Cohesion (in units of gamma z1) given to a cohesionless material in 2D. With
 # c = 0 the stress-free start of filling sends the Newton iterates near the free
 # surface into tension, where every point returns to the apex and the iteration
@@ -75,8 +73,6 @@ BRANCH_EIGEN_FRACTION = 0.2
 # detour, filling on 8k triangles converges with this value. ``[solver]
 # cohesion_2d`` sets it.
 COHESION_2D = 1e-3
-# the wall above this z_bar is clear of the outlet corner's singularity
-CORNER_Z_BAR = 1.2
 
 
 def _quiet_load(path):
@@ -106,7 +102,7 @@ def load_mesh(case, h=None, half=True):
     return mesh.scaled(1.0 / case.z1) if case.z1 != 1.0 else mesh
 
 
-class WedgeFE(PlaneStrainFE):
+class WedgeFE(WedgeBranch, WedgeStates, PlaneStrainFE):
     """The 2D model for one Case; answers the Newton driver like the 1D model."""
 
     def __init__(self, case, h=None, half=True):
@@ -125,8 +121,12 @@ class WedgeFE(PlaneStrainFE):
         super().__init__(load_mesh(case, h, half), material, case.plasticity)
         self.tan_w = math.tan(math.radians(case.theta_w))
         self.tan_mu = case.tan_mu
+        # gravity alone, no real cohesion, the full wall law: the first filling
+        # increment scales with the load (material_at), see increments._self_similar
+        self.self_similar_start = self.cohesion_scales and case.wall_law == "full"
         self._constraints()
         self._wall_mass()
+        self._rows = self._fold_indices()
 
     # -- set-up --------------------------------------------------------------
     def _constraints(self):
@@ -301,53 +301,6 @@ class WedgeFE(PlaneStrainFE):
             changes["apex_stiffness"] = self.apex_filling
         return replace(self.material, **changes) if changes else self.material
 
-    # amplitudes of the push along the critical mode, in units of max |w|
-    BRANCH_AMPLITUDES = (1e-3, -1e-3, 1e-2, -1e-2)
-
-    def branch_predictors(self, w, prev_state, load, u1):
-        """(eigenvalue, predictor) pairs for a branch switch at the converged w.
-
-        The tangent of the increment that reached w (evaluated from prev_state)
-        is reduced to the free, wall-tangential dofs. If its eigenvalue nearest 0
-        is real and below ``BRANCH_EIGEN_FRACTION`` of the elastic one, the state
-        is at a bifurcation (past it when negative): non-associated flow loses
-        uniqueness under outlet control, and the critical mode is not driven by
-        the outlet. The predictors push w along that mode by ``BRANCH_AMPLITUDES``
-        times max |w| (1e-4 failed; 1e-3 and 1e-2 converged in 12-27 iterations
-        on compare_t15_mu30_phi40), with the outlet at u1. Empty otherwise.
-        """
-        _, K, _ = self.evaluate(w, prev_state, load)
-        try:
-            lam, vec = self._nearest_eigenpair(K)
-        except (RuntimeError, spla.ArpackError):
-            return []
-        if abs(lam.imag) > 1e-8 * abs(lam.real) or lam.real >= BRANCH_EIGEN_FRACTION * \
-                self._elastic_eigenvalue():
-            return []
-        mode = np.real(self.T @ vec)
-        mode /= np.abs(mode).max()
-        out = []
-        for a in self.BRANCH_AMPLITUDES:
-            p = w + a * np.abs(w).max() * mode
-            p[self.bottom] = self.prescribed(u1)
-            out.append((lam.real, p))
-        return out
-
-    def _nearest_eigenpair(self, K):
-        """Eigenvalue nearest 0 of the reduced tangent P K T, and its (reduced) vector."""
-        Kr = (self.P @ K @ self.T).tocsc()
-        # a fixed start vector: ARPACK's random one made the mode, and so the
-        # switch, differ from run to run
-        vals, vecs = spla.eigs(Kr, k=1, sigma=0, v0=np.ones(Kr.shape[0]))
-        return complex(vals[0]), vecs[:, 0]
-
-    def _elastic_eigenvalue(self):
-        """Eigenvalue nearest 0 of the reduced elastic tangent (the stiffness scale)."""
-        if getattr(self, "_lam_el", None) is None:
-            _, K, _ = self.evaluate(np.zeros(self.ndofs), self.initial_state(), 0.0)
-            self._lam_el = abs(self._nearest_eigenpair(K)[0])
-        return self._lam_el
-
     def friction(self, u_t):
         """g and dg/du_t: the mobilised fraction of tan(mu) against the slip u_t (< 0 down).
 
@@ -390,29 +343,33 @@ class WedgeFE(PlaneStrainFE):
         couples both components to the same dofs), so Nw^T K is a combination of
         two aligned rows and adding it back along the tangent keeps K's pattern:
         no sparse products, which cost as much as the return map at 2k triangles.
+        K comes from ``evaluate`` on the assembly's CSR pattern, whose slots
+        ``_fold_indices`` located once.
         """
-        if getattr(self, "_rows", None) is None:
-            ptr, idx = K.indptr, K.indices
-            px, pz, node = [], [], []
-            for j, (ix, iz) in enumerate(self.wall_nodes):
-                a = np.arange(ptr[ix], ptr[ix + 1])
-                b = np.arange(ptr[iz], ptr[iz + 1])
-                assert np.array_equal(idx[a], idx[b]), "wall rows differ in pattern"
-                px.append(a)
-                pz.append(b)
-                node.append(np.full(a.size, j))
-            node = np.concatenate(node) if node else np.zeros(0, int)
-            tw = np.asarray(self.Tw.sum(axis=1)).ravel()   # each dof row holds one entry
-            self._rows = (np.concatenate(px) if px else np.zeros(0, int),
-                          np.concatenate(pz) if pz else np.zeros(0, int), node,
-                          tw[self.wall_nodes[:, 0]], tw[self.wall_nodes[:, 1]],
-                          self.wall_normals[:, 0], self.wall_normals[:, 1])
         px, pz, node, tx, tz, nx, nz = self._rows
         d = K.data
         w = self.tan_mu * g[node] * (nx[node] * d[px] + nz[node] * d[pz])
         d[px] += tx[node] * w
         d[pz] += tz[node] * w
         return K
+
+    def _fold_indices(self):
+        """Slots of the wall nodes' x and z rows in the CSR pattern, and their geometry."""
+        ptr, idx = self._csr.indptr, self._csr.indices
+        px, pz, node = [np.zeros(0, int)], [np.zeros(0, int)], [np.zeros(0, int)]
+        for j, (ix, iz) in enumerate(self.wall_nodes):
+            a = np.arange(ptr[ix], ptr[ix + 1])
+            b = np.arange(ptr[iz], ptr[iz + 1])
+            if not np.array_equal(idx[a], idx[b]):
+                raise RuntimeError("the x and z rows of a wall node differ in pattern")
+            px.append(a)
+            pz.append(b)
+            node.append(np.full(a.size, j))
+        tw = np.asarray(self.Tw.sum(axis=1)).ravel()   # each dof row holds one entry
+        wn = self.wall_nodes.reshape(-1, 2)
+        normals = self.wall_normals.reshape(-1, 2)
+        return (np.concatenate(px), np.concatenate(pz), np.concatenate(node),
+                tw[wn[:, 0]], tw[wn[:, 1]], normals[:, 0], normals[:, 1])
 
     def equations(self, R):
         return self.P @ R
@@ -441,94 +398,3 @@ class WedgeFE(PlaneStrainFE):
         if self._wall_lu is not None:
             p[self._keep] = self._wall_lu.solve(-(R[ix] * n[:, 0] + R[iz] * n[:, 1]))
         return p
-
-    def make_state(self, u, mat, step, stage_filling, u1, load, iterations, residual,
-                   residuals=()):
-        """A State of the wall values (right wall, sorted by z) plus the 2D fields."""
-        from .mohr_coulomb import equivalent_plastic_strain
-        from .state import State, interfaces, stage_of
-        sig = mat["sigma"]
-        R = self.internal_force(sig) - load * self.weight
-        eps_p = equivalent_plastic_strain(mat["eps_p"].reshape(-1, 9))
-        nodal = self.project(np.c_[sig[:, XX, XX], sig[:, YY, YY], sig[:, ZZ, ZZ],
-                                   sig[:, XX, ZZ], eps_p])
-        p_wall = self.wall_pressure(R)
-        right = self.wall_xz[0] > 0
-        order = np.flatnonzero(right)[np.argsort(self.wall_xz[1, right])]
-        w_nodes = self._wall_scalar[order]
-        sx, sy, sz, _, ep = nodal[w_nodes].T
-        # zones from the nearest quadrature point: the projected plastic indicator
-        # oscillates between vertex and midpoint values
-        q = self._nearest_qp(order)
-        zone = np.where(mat["region"][q] != 0,
-                        np.where(self.wall_passive(sig[q]), "passive", "active"), "elastic")
-        z = self.wall_xz[1, order]
-        # the outlet corner is a stress singularity and always plastic: stages and
-        # interfaces are read above it
-        away = z > CORNER_Z_BAR
-        eta, xi = interfaces(z[away], zone[away])
-        pairs = self._wall_pairs[order]
-        uz = np.where(pairs[:, 1] >= 0, u[np.maximum(pairs[:, 1], 0)], -u1)
-        fields = self._fields(u, nodal, p_wall)
-        ne, nq = self.dx.shape
-        reg = mat["region"].reshape(ne, nq)
-        passive = (sig[:, XX, XX] >= sig[:, ZZ, ZZ]).reshape(ne, nq)
-        # per triangle: the share of its quadrature points on the yield surface, and
-        # the share on it with the horizontal stress the larger (passive)
-        fields["cell_data"] = {
-            "plastic_fraction": (reg != 0).mean(axis=1),
-            "plastic_passive_fraction": ((reg != 0) & passive).mean(axis=1)}
-        return State(step=step, stage=stage_of(zone[away], stage_filling), u1_bar=u1,
-                     load_factor=load, z_bar=z, w_bar=-uz, sigma_z_bar=sz,
-                     sigma_x_bar=sx, sigma_y_bar=sy, zone=zone, eta_bar=eta, xi_bar=xi,
-                     iterations=iterations, residual=residual, plastic_strain=ep,
-                     residuals=tuple(residuals), sigma_n_bar=p_wall[order], fields=fields)
-
-    def wall_passive(self, sig):
-        """True where the right wall's normal stress exceeds the in-plane mean stress.
-
-        The slice theory calls a zone passive when sigma_x = k sigma_z, its principal
-        stresses with no shear. At a rough inclined wall the shear rotates the
-        principal axes: a plastic point with fully mobilised friction has its major
-        principal stress at omega = (mu + asin(sin mu / sin phi))/2 from the wall
-        normal in the passive state and at 90 deg + (mu - asin(...))/2 in the active
-        one (the two points of the Mohr circle with tau = tan(mu) sigma_n). With
-        theta_w + omega > 45 deg (30 + 31.6 for theta_w = 30, mu = 20, phi = 30)
-        the passive wall state has sigma_zz > sigma_xx, so comparing sigma_xx with
-        sigma_zz labelled it active. The wall-relative test is sigma_n > p, i.e. the
-        major axis within 45 deg of the wall normal. Compression positive.
-        """
-        c, s = math.cos(math.radians(self.case.theta_w)), math.sin(math.radians(self.case.theta_w))
-        snn = c * c * sig[:, XX, XX] - 2 * c * s * sig[:, XX, ZZ] + s * s * sig[:, ZZ, ZZ]
-        return snn >= 0.5 * (sig[:, XX, XX] + sig[:, ZZ, ZZ])
-
-    def _nearest_qp(self, order):
-        if getattr(self, "_near", None) is None:
-            from scipy.spatial import cKDTree
-            tree = cKDTree(self.xq.reshape(2, -1).T)
-            self._near = tree.query(self.wall_xz.T)[1]
-        return self._near[order]
-
-    def _fields(self, u, nodal, p_wall):
-        """Vertex fields for the VTU (the P2 mesh's vertices, normalised units)."""
-        nv = self.mesh.p.shape[1]
-        sn = np.full(nv, np.nan)
-        vert = self._wall_scalar < nv   # scalar P2 dofs: vertices first
-        sn[self._wall_scalar[vert]] = p_wall[vert]
-        ux, uz = u[0:2 * nv:2], u[1:2 * nv:2]
-        sxx, syy, szz, sxz, ep = nodal[:nv].T
-        tensor = np.zeros((nv, 9))
-        tensor[:, 0], tensor[:, 4], tensor[:, 8] = sxx, syy, szz
-        tensor[:, 2] = tensor[:, 6] = sxz
-        principal = np.linalg.eigvalsh(tensor.reshape(nv, 3, 3))[:, ::-1]
-        points = np.c_[self.mesh.p[0], np.zeros(nv), self.mesh.p[1]]
-        axis = np.isclose(self.mesh.p[0], 0.0)
-        order = np.flatnonzero(axis)[np.argsort(self.mesh.p[1, axis])]
-        return {"points": points, "cells": [("triangle", self.mesh.t.T)],
-                "sigma_n_wall_bar": sn,
-                "point_data": {"displacement": np.c_[ux, np.zeros(nv), uz],
-                               "stress": tensor, "sigma_1": principal[:, 0],
-                               "sigma_2": principal[:, 1], "sigma_3": principal[:, 2],
-                               "plastic_strain": ep},
-                "axis": {"z_bar": self.mesh.p[1, order], "sigma_z_bar": szz[order],
-                         "sigma_x_bar": sxx[order], "tau_xz_bar": sxz[order]}}

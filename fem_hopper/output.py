@@ -24,7 +24,7 @@ import numpy as np
 
 HISTORY_COLUMNS = ("step", "stage", "u1", "u1_bar", "load_factor", "iterations", "residual",
                    "eta_bar", "xi_bar", "sigma_n_max_bar", "z_bar_at_sigma_n_max",
-                   "sigma_n_xi_bar", "sigma_z_bottom_bar")
+                   "sigma_n_xi_bar", "sigma_z_bottom_bar", "passive_fraction")
 AXIS_COLUMNS = ("step", "u1_bar", "z", "z_bar", "sigma_z", "sigma_x", "tau_xz", "sigma_z_bar",
                 "sigma_x_bar", "tau_xz_bar")
 PROFILE_COLUMNS = ("step", "u1_bar", "z", "z_bar", "w", "w_bar", "sigma_z", "sigma_x",
@@ -80,9 +80,10 @@ def history_row(case, state):
     # its maximum is read above CORNER_Z_BAR, as the comparison does
     ok = np.isfinite(sn)
     if state.fields is not None:
-        from .model2d import CORNER_Z_BAR
+        from .wedge_states import CORNER_Z_BAR
         ok &= state.z_bar > CORNER_Z_BAR
     i = int(np.flatnonzero(ok)[np.argmax(sn[ok])])
+    away = ok if state.fields is not None else np.ones(len(sn), bool)
     xi = state.xi_bar
     # the wall pressure at the moving interface (stage 2 only)
     sn_xi = (float(np.interp(xi, state.z_bar[ok], sn[ok])) if np.isfinite(xi)
@@ -94,7 +95,24 @@ def history_row(case, state):
         "residual": state.residual, "eta_bar": state.eta_bar, "xi_bar": state.xi_bar,
         "sigma_n_max_bar": float(sn[i]), "z_bar_at_sigma_n_max": float(state.z_bar[i]),
         "sigma_n_xi_bar": sn_xi, "sigma_z_bottom_bar": float(state.sigma_z_bar[0]),
+        "passive_fraction": passive_fraction(state.z_bar[away], state.zone[away]),
     }
+
+
+def passive_fraction(z, zone):
+    """Share of the wall length [z[0], z[-1]] whose zone is passive.
+
+    The integral of the passive indicator over z by the trapezoid rule (a sample
+    spacing that straddles an interface counts half), over the whole length. In 2D
+    it is read above the outlet corner, where the passive zone comes in patches
+    and the stage label says little: this is the measure of the climbing passive
+    zone that stays meaningful there.
+    """
+    z = np.asarray(z, float)
+    if z.size < 2 or z[-1] <= z[0]:
+        return float("nan")
+    ind = (np.asarray(zone) == "passive").astype(float)
+    return float(np.sum(0.5 * (ind[1:] + ind[:-1]) * np.diff(z)) / (z[-1] - z[0]))
 
 
 def _fmt(v):

@@ -27,6 +27,7 @@ from .slice_elastic import ElasticZone, zone_constants
 from .slice_plastic import PlasticZone
 from .slice_theory import _XTOL, NEAR_BAND
 
+
 def elastic_zones(theory, eta):
     """The E zones continuous in both stresses with P' at each eta (array constants)."""
     s = theory.top.sigma_z(eta)

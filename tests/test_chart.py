@@ -69,8 +69,10 @@ def test_a_dask_cluster_gives_the_same_rows():
 
 def test_1d_fe_chart_rows_match_the_theory_rows():
     """The FE chart (model = "1d", 400 P2 elements) against the theory chart at the
-    same points. Bars: the local factor is the FE's value at its first quadrature
-    point, below the outlet where the theory's sits (measured 0.6-1.1 %; bar 2 %);
+    same points. Bars: the local factor is read at the outlet at the switch, by
+    extrapolation from the two lowest quadrature points and the last two stage-1
+    increments (measured 4e-6 to 2e-5; bar 2e-4; read at the first quadrature
+    point it was 0.6-1.1 % low);
     the global factor and the peak ratios take the max over quadrature points and
     increments (measured 2-5e-4; bar 1e-3); the switch comes from the outlet-gap
     estimator of check 3 (measured 4e-5 to 5e-4; bar 2e-3)."""
@@ -86,7 +88,7 @@ def test_1d_fe_chart_rows_match_the_theory_rows():
     for fe in rows:
         th = theory[(fe["theta_w"], fe["wall_friction"])]
         assert fe["valid"] and th["valid"], (fe["reason"], th["reason"])
-        assert fe["overpressure_local"] == pytest.approx(th["overpressure_local"], rel=2e-2)
+        assert fe["overpressure_local"] == pytest.approx(th["overpressure_local"], rel=2e-4)
         for m in ("overpressure_global", "peak_over_filling", "peak_over_en_discharge"):
             assert fe[m] == pytest.approx(th[m], rel=1e-3), m
         assert fe["u1_bar_switch"] == pytest.approx(th["u1_bar_switch"], rel=2e-3)
@@ -101,7 +103,7 @@ def test_1d_fe_chart_covers_points_the_theory_refuses(tmp_path):
     r = cli("chart", sweep, "--out", tmp_path / "c")
     assert r.returncode == 0, r.stderr
     assert "(1d)" in r.stderr
-    row = next(csv.DictReader(open(tmp_path / "c" / "chart.csv")))
+    row = next(csv.DictReader((tmp_path / "c" / "chart.csv").read_text().splitlines()))
     assert row["valid"] == "True", row["reason"]
     assert float(row["overpressure_local"]) > 1 and float(row["u1_bar_switch"]) > 0
     theory = run_chart({"theta_w": [30.0], "wall_friction": [20.0], "phi": [15.0],

@@ -15,10 +15,11 @@ from fem_hopper.model2d import WedgeFE, load_mesh
 
 def wedge_case(**model):
     discharge = model.pop("discharge", {"u1_bar_max": 1.0, "steps": 4, "record": [1.0]})
+    solver = model.pop("solver", {})
     return case_from_dict({
         "hopper": {"theta_w": 30.0, "wall_friction": 20.0, "z1": 1.0, "z2": 3.0},
         "material": {"E": 1.0, "nu": 1 / 3, "phi": 30.0, "psi": 0.0, "c": 0.0, "gamma": 1.0},
-        "discharge": discharge, "model": dict({"kind": "2d"}, **model)})
+        "discharge": discharge, "model": dict({"kind": "2d"}, **model), "solver": solver})
 
 
 @pytest.mark.parametrize("half", [True, False])
@@ -94,8 +95,8 @@ def test_run_2d_writes_fields_that_pyvista_reads(case_file, tmp_path):
     # history's maximum wall pressure is read above the outlet corner (where the 2D
     # sigma_n is NaN at the corner point and singular next to it), as in the profiles
     import csv
-    hist = list(csv.DictReader(open(out / "history.csv")))
-    prof = [r for r in csv.DictReader(open(out / "profiles.csv"))
+    hist = list(csv.DictReader((out / "history.csv").read_text().splitlines()))
+    prof = [r for r in csv.DictReader((out / "profiles.csv").read_text().splitlines())
             if r["step"] == hist[-1]["step"] and float(r["z_bar"]) > 1.2]
     assert all(math.isfinite(float(r["sigma_n_max_bar"])) for r in hist)
     assert float(hist[-1]["sigma_n_max_bar"]) == max(float(r["sigma_n_bar"]) for r in prof)
@@ -244,6 +245,41 @@ def test_filling_is_self_similar_with_the_load_scaled_cohesion():
             <= 1e-7 * np.nanmax(ref.sigma_n_bar)
 
 
+def test_a_failing_first_increment_is_not_cut_back():
+    """The virgin increment of a self-similar 2D problem at load l repeats the one
+    at load 2l scaled by 1/2: the same iteration count and the same relative
+    residuals (to round-off; bar 1e-6 on residuals whose tail is ~1e-11). So
+    halving it cannot help, and the driver stops after one attempt."""
+    from fem_hopper.errors import SolverError
+    from fem_hopper.increments import Newton
+    fe = WedgeFE(wedge_case(), h=0.3)
+    assert fe.self_similar_start
+    newton = Newton(fe, 1e-10, 25)
+    w0, st0 = np.zeros(fe.ndofs), fe.initial_state()
+    runs = []
+    for load in (0.2, 0.1):
+        guess = fe.start_predictor(newton, w0, st0, load, 0.0)
+        runs.append(newton.solve(w0, st0, load, 0.0, predictor=guess))
+    (w2, _, its2, _, res2), (w1, _, its1, _, res1) = runs
+    assert its1 == its2
+    assert np.abs(np.array(res1[:-1]) - np.array(res2[:-1])).max() <= 1e-6 * max(res1)
+    assert np.abs(w1 - 0.5 * w2).max() <= 1e-7 * np.abs(w1).max()
+    # too few iterations for the first increment: one attempt, then the error
+    case = wedge_case(solver={"max_iterations": 2})
+    fe = WedgeFE(case, h=0.3)
+    calls = []
+    start = fe.start_predictor
+    fe.start_predictor = lambda *a, **k: calls.append(a[3]) or start(*a, **k)
+    with pytest.raises(SolverError, match="self-similar"):
+        for _ in run_increments(fe, loading_programme(case), case.tolerance,
+                                case.max_iterations, case.max_cutbacks):
+            pass
+    assert calls == [0.2]
+    # with a real cohesion the problem does not scale, and cut-backs are tried
+    assert not WedgeFE(case_from_dict({**case.raw, "material": {
+        **case.raw["material"], "c": 0.01}}), h=0.3).self_similar_start
+
+
 def test_passive_wall_points_have_the_mohr_circle_angle():
     """At a plastic wall point with tau = tan(mu) sigma_n the major principal stress
     sits omega = (mu + asin(sin mu / sin phi))/2 = 31.58 deg from the wall normal in
@@ -327,7 +363,7 @@ def test_discharge_passes_a_bifurcation_by_a_branch_switch(tmp_path):
     assert switches and all(s["eigenvalue"] < 0 for s in switches)
     assert switches[0]["u1_bar"] == pytest.approx(5.3252, abs=1e-3)
     import csv
-    hist = list(csv.DictReader(open(tmp_path / "o" / "history.csv")))
+    hist = list(csv.DictReader((tmp_path / "o" / "history.csv").read_text().splitlines()))
     u = [float(h["u1_bar"]) for h in hist]
     sn = [float(h["sigma_n_max_bar"]) for h in hist]
     k = u.index(min(u, key=lambda x: abs(x - switches[0]["u1_bar"])))

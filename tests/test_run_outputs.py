@@ -34,6 +34,22 @@ def test_run_writes_the_contract(case_file, tmp_path, model):
     hist = read_csv(out / "history.csv")
     assert tuple(hist[0]) == HISTORY_COLUMNS
     assert float(hist[-1]["u1_bar"]) == 12.0
+    if model == "theory":
+        # passive_fraction (the zone samples integrated along z) against the theory's
+        # own interfaces: P'' on [1, xi], P' on [eta, N]. The samples include every
+        # interface, so each one costs at most half a 0.01 spacing of the 4-long
+        # column (1.25e-3); two interfaces give the 3e-3 bar
+        seen = set()
+        for h in hist:
+            eta, xi = float(h["eta_bar"]), float(h["xi_bar"])
+            if h["stage"] == "discharge-3":
+                expected = 1.0
+            else:
+                expected = ((0.0 if np.isnan(xi) else xi - 1.0)
+                            + (0.0 if np.isnan(eta) else 5.0 - eta)) / 4.0
+            assert float(h["passive_fraction"]) == pytest.approx(expected, abs=3e-3)
+            seen.add(h["stage"])
+        assert seen == {"filling", "discharge-1", "discharge-2", "discharge-3"}
     prof = read_csv(out / "profiles.csv")
     assert tuple(prof[0]) == PROFILE_COLUMNS
     assert sorted({float(p["u1_bar"]) for p in prof}) == [0.0, 0.5, 5.0]

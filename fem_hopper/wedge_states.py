@@ -1,0 +1,113 @@
+"""What the wedge model reports of a converged state: wall values and 2D fields.
+
+A mixin of :class:`fem_hopper.model2d.WedgeFE`: the State the driver yields
+(right wall, sorted by z) with the wall zones labelled relative to the wall,
+and the vertex fields written to the VTU. Stresses are **compression
+positive**; sigma_n is the wall normal pressure recovered from the reactions.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .assembly2d import XX, YY, ZZ
+
+# the wall above this z_bar is clear of the outlet corner's singularity
+CORNER_Z_BAR = 1.2
+
+
+class WedgeStates:
+    """make_state and its helpers; needs the WedgeFE wall maps and projection."""
+
+    def make_state(self, u, mat, step, stage_filling, u1, load, iterations, residual,
+                   residuals=()):
+        """A State of the wall values (right wall, sorted by z) plus the 2D fields."""
+        from .mohr_coulomb import equivalent_plastic_strain
+        from .state import State, interfaces, stage_of
+        sig = mat["sigma"]
+        R = self.internal_force(sig) - load * self.weight
+        eps_p = equivalent_plastic_strain(mat["eps_p"].reshape(-1, 9))
+        nodal = self.project(np.c_[sig[:, XX, XX], sig[:, YY, YY], sig[:, ZZ, ZZ],
+                                   sig[:, XX, ZZ], eps_p])
+        p_wall = self.wall_pressure(R)
+        right = self.wall_xz[0] > 0
+        order = np.flatnonzero(right)[np.argsort(self.wall_xz[1, right])]
+        w_nodes = self._wall_scalar[order]
+        sx, sy, sz, _, ep = nodal[w_nodes].T
+        # zones from the nearest quadrature point: the projected plastic indicator
+        # oscillates between vertex and midpoint values
+        q = self._nearest_qp(order)
+        zone = np.where(mat["region"][q] != 0,
+                        np.where(self.wall_passive(sig[q]), "passive", "active"), "elastic")
+        z = self.wall_xz[1, order]
+        # the outlet corner is a stress singularity and always plastic: stages and
+        # interfaces are read above it
+        away = z > CORNER_Z_BAR
+        eta, xi = interfaces(z[away], zone[away])
+        pairs = self._wall_pairs[order]
+        uz = np.where(pairs[:, 1] >= 0, u[np.maximum(pairs[:, 1], 0)], -u1)
+        fields = self._fields(u, nodal, p_wall)
+        ne, nq = self.dx.shape
+        reg = mat["region"].reshape(ne, nq)
+        passive = (sig[:, XX, XX] >= sig[:, ZZ, ZZ]).reshape(ne, nq)
+        # per triangle: the share of its quadrature points on the yield surface, and
+        # the share on it with the horizontal stress the larger (passive)
+        fields["cell_data"] = {
+            "plastic_fraction": (reg != 0).mean(axis=1),
+            "plastic_passive_fraction": ((reg != 0) & passive).mean(axis=1)}
+        return State(step=step, stage=stage_of(zone[away], stage_filling), u1_bar=u1,
+                     load_factor=load, z_bar=z, w_bar=-uz, sigma_z_bar=sz,
+                     sigma_x_bar=sx, sigma_y_bar=sy, zone=zone, eta_bar=eta, xi_bar=xi,
+                     iterations=iterations, residual=residual, plastic_strain=ep,
+                     residuals=tuple(residuals), sigma_n_bar=p_wall[order], fields=fields)
+
+    def wall_passive(self, sig):
+        """True where the right wall's normal stress exceeds the in-plane mean stress.
+
+        The slice theory calls a zone passive when sigma_x = k sigma_z, its principal
+        stresses with no shear. At a rough inclined wall the shear rotates the
+        principal axes: a plastic point with fully mobilised friction has its major
+        principal stress at omega = (mu + asin(sin mu / sin phi))/2 from the wall
+        normal in the passive state and at 90 deg + (mu - asin(...))/2 in the active
+        one (the two points of the Mohr circle with tau = tan(mu) sigma_n). With
+        theta_w + omega > 45 deg (30 + 31.6 for theta_w = 30, mu = 20, phi = 30)
+        the passive wall state has sigma_zz > sigma_xx, so comparing sigma_xx with
+        sigma_zz labelled it active. The wall-relative test is sigma_n > p, i.e. the
+        major axis within 45 deg of the wall normal. Compression positive.
+        """
+        c, s = math.cos(math.radians(self.case.theta_w)), math.sin(math.radians(self.case.theta_w))
+        snn = c * c * sig[:, XX, XX] - 2 * c * s * sig[:, XX, ZZ] + s * s * sig[:, ZZ, ZZ]
+        return snn >= 0.5 * (sig[:, XX, XX] + sig[:, ZZ, ZZ])
+
+    def _nearest_qp(self, order):
+        if getattr(self, "_near", None) is None:
+            from scipy.spatial import cKDTree
+            tree = cKDTree(self.xq.reshape(2, -1).T)
+            self._near = tree.query(self.wall_xz.T)[1]
+        return self._near[order]
+
+    def _fields(self, u, nodal, p_wall):
+        """Vertex fields for the VTU (the P2 mesh's vertices, normalised units)."""
+        nv = self.mesh.p.shape[1]
+        sn = np.full(nv, np.nan)
+        vert = self._wall_scalar < nv   # scalar P2 dofs: vertices first
+        sn[self._wall_scalar[vert]] = p_wall[vert]
+        ux, uz = u[0:2 * nv:2], u[1:2 * nv:2]
+        sxx, syy, szz, sxz, ep = nodal[:nv].T
+        tensor = np.zeros((nv, 9))
+        tensor[:, 0], tensor[:, 4], tensor[:, 8] = sxx, syy, szz
+        tensor[:, 2] = tensor[:, 6] = sxz
+        principal = np.linalg.eigvalsh(tensor.reshape(nv, 3, 3))[:, ::-1]
+        points = np.c_[self.mesh.p[0], np.zeros(nv), self.mesh.p[1]]
+        axis = np.isclose(self.mesh.p[0], 0.0)
+        order = np.flatnonzero(axis)[np.argsort(self.mesh.p[1, axis])]
+        return {"points": points, "cells": [("triangle", self.mesh.t.T)],
+                "sigma_n_wall_bar": sn,
+                "point_data": {"displacement": np.c_[ux, np.zeros(nv), uz],
+                               "stress": tensor, "sigma_1": principal[:, 0],
+                               "sigma_2": principal[:, 1], "sigma_3": principal[:, 2],
+                               "plastic_strain": ep},
+                "axis": {"z_bar": self.mesh.p[1, order], "sigma_z_bar": szz[order],
+                         "sigma_x_bar": sxx[order], "tau_xz_bar": sxz[order]}}
