@@ -18,6 +18,7 @@ every Newton iteration made, failed attempts included.
 
 import argparse
 import math
+import sys
 import time
 from collections import defaultdict
 
@@ -71,8 +72,15 @@ def bench(triangles, steps, psi):
         for s, _, _ in run_increments(fe, loading_programme(case), case.tolerance,
                                       case.max_iterations, case.max_cutbacks):
             its.append(s.iterations)
+            # progress, so that a run cut short still says how far it got
+            print(f"  increment {len(its)}: load {s.load_factor:.3g}, u1_bar "
+                  f"{s.u1_bar:.4g}, {s.iterations} iterations, "
+                  f"{time.perf_counter() - t0:.1f} s", file=sys.stderr, flush=True)
     except SolverError as exc:
         status = f"stopped ({exc.kind}) at u1_bar {exc.where}"
+    except KeyboardInterrupt:
+        # a run cut short (Ctrl-C, or ``timeout -s INT``) still reports its split
+        status = "interrupted"
     total = time.perf_counter() - t0
     n_eval = max(1, CALLS["linear solve"])   # one solve per Newton iteration
     assembly = CLOCK["evaluate"] - CLOCK["return map"]
