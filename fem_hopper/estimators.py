@@ -9,7 +9,7 @@ Example
 -------
 >>> import numpy as np
 >>> z = np.array([1.1, 1.2])
->>> outlet_gap(3.0, z, np.array([1.0, 1.0]), np.array([2.0, 2.5]))  # gaps 1.0, 0.5
+>>> round(outlet_gap(3.0, z, np.array([1.0, 1.0]), np.array([2.0, 2.5])), 12)  # gaps 1, 0.5
 1.5
 """
 

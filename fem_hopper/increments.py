@@ -22,6 +22,22 @@ Convergence of an iteration needs both
   relative to the load and reaction scale), and
 * ||dw|| <= sqrt(tol) * max(||w||, tiny) (the last correction is negligible;
   with quadratic convergence it is then ~tol as well).
+
+Example
+-------
+A 1D run through filling and two discharge increments (normalised units):
+
+>>> from fem_hopper.case import case_from_dict
+>>> from fem_hopper.model1d import SliceFE
+>>> case = case_from_dict({
+...     "hopper": {"theta_w": 30.0, "wall_friction": 30.0, "z1": 1.0, "z2": 5.0},
+...     "material": {"E": 1.0, "nu": 1/3, "phi": 30.0, "psi": 0.0, "c": 0.0, "gamma": 1.0},
+...     "discharge": {"u1_bar_max": 1.0, "steps": 2}, "model": {"elements": 20}})
+>>> states = [s for s, _, _ in run_increments(SliceFE(case), loading_programme(case))]
+>>> [(s.load_factor, s.u1_bar) for s in states[-3:]]
+[(1.0, 0.0), (1.0, 0.5), (1.0, 1.0)]
+>>> all(s.residual <= 1e-10 for s in states)
+True
 """
 
 from __future__ import annotations

@@ -17,7 +17,7 @@ Example
 ...     "hopper": {"theta_w": 30.0, "wall_friction": 30.0, "z1": 1.0, "z2": 5.0},
 ...     "material": {"E": 1.0, "nu": 1/3, "phi": 30.0, "psi": 0.0, "c": 0.0, "gamma": 1.0},
 ...     "model": {"elements": 20}})
->>> SliceFE(case).basis.N
+>>> int(SliceFE(case).basis.N)
 41
 """
 

@@ -10,10 +10,12 @@ Example
 >>> import numpy as np
 >>> from fem_hopper.mohr_coulomb import MohrCoulomb, return_map, initial_state
 >>> mat = MohrCoulomb(E=1.0, nu=0.3, phi=30.0, psi=0.0, c=0.0)
->>> eps = np.array([[1e-3, 0.0, 0.0]])             # uniaxial compression strain
+>>> eps = np.array([[2e-3, 0.0, -5e-4]])   # trial sigma_1/sigma_3 = 5 > k = 3
 >>> sig, D, st = return_map(eps, initial_state(1), mat)
 >>> bool(abs(sig[0, 0] / sig[0, 2] - mat.k) < 1e-12)  # on the limit sigma_1/sigma_3 = k
 True
+>>> int(st["region"][0])   # returned to the main plane
+1
 """
 
 from __future__ import annotations

@@ -12,7 +12,8 @@ Example
 >>> from fem_hopper.mohr_coulomb import MohrCoulomb
 >>> from fem_hopper.mohr_coulomb_tensor import return_map_tensor, initial_state_tensor
 >>> mat = MohrCoulomb(E=1.0, nu=0.3, phi=30.0, psi=0.0, c=0.0)
->>> eps = np.zeros((1, 3, 3)); eps[0, 0, 0] = 1e-3; eps[0, 0, 2] = eps[0, 2, 0] = 2e-4
+>>> eps = np.zeros((1, 3, 3)); eps[0, 0, 0] = 2e-3; eps[0, 2, 2] = -5e-4
+>>> eps[0, 0, 2] = eps[0, 2, 0] = 2e-4         # a trial state beyond yield
 >>> sig, C, st = return_map_tensor(eps, initial_state_tensor(1), mat)
 >>> s = np.linalg.eigvalsh(sig[0])
 >>> bool(abs((s[2] - s[0]) - (s[2] + s[0]) * 0.5) < 1e-15)   # on the yield surface

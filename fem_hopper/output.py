@@ -9,6 +9,15 @@ with the status and where and why it stopped.
 Units: CSV columns without ``_bar`` are SI (m, Pa), with ``_bar`` the paper's
 normalised values. Compression positive, w positive downward,
 sigma_n = sigma_x/(1 - tan mu tan theta_w), tau_w = tan(mu) sigma_n.
+
+Example
+-------
+The passive share of a wall sampled at z = 1, 1.5, ..., 5 with P'' on [1, 2]:
+
+>>> from fem_hopper.output import passive_fraction
+>>> z = [1.0 + 0.5 * i for i in range(9)]
+>>> passive_fraction(z, ["passive"] * 3 + ["elastic"] * 6)   # the straddle counts half
+0.3125
 """
 
 from __future__ import annotations

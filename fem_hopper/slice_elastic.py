@@ -20,7 +20,7 @@ Example
 >>> round(basis.k1, 6), round(basis.k2, 6), basis.p
 (-2.302776, 1.302776, 2.5)
 >>> zone = elastic_solution(basis, N=15.0, u1=0.0)
->>> abs(zone.sigma_z(15.0)) < 1e-12 and abs(zone.u(1.0)) < 1e-12
+>>> bool(abs(zone.sigma_z(15.0)) < 1e-12 and abs(zone.u(1.0)) < 1e-12)
 True
 """
 

@@ -7,6 +7,18 @@ Stresses are the principal ones of the slice model (sigma_z, sigma_x, sigma_y);
 the wall pressure is sigma_n = sigma_x/(1 - tan mu tan theta_w). The 2D model's
 States hold the values along its wall (z_bar of the wall points), its own
 sigma_n from the wall reactions, and the whole-domain fields for the VTU.
+
+Example
+-------
+A stage-2 zone pattern along z: P'' at the outlet, E, then P' at the top.
+
+>>> from fem_hopper.state import interfaces, stage_of
+>>> z = [1.0, 2.0, 3.0, 4.0, 5.0]
+>>> zone = ["passive", "passive", "elastic", "passive", "passive"]
+>>> interfaces(z, zone)      # (eta, xi), each halfway across its transition
+(3.5, 2.5)
+>>> stage_of(zone, filling=False)
+'discharge-2'
 """
 
 from __future__ import annotations
