@@ -7,12 +7,12 @@ time per Newton iteration split into assembly, return mapping and linear solve,
 the iterations per increment, and (``--total``) the time for filling plus 100
 discharge increments to u1_bar = 4.
 
-    python benchmarks/bench_2d.py [--total] [--sizes 2000,8000,30000] [--psi 0]
+    python benchmarks/bench_2d.py [--total] [--sizes 2000,8000,30000] [--psi 0] [--eta 0]
 
 The seed's psi = 0 (incompressible plastic flow) does not get past the first
 discharge increment on 8k triangles: a near-surface layer at neutral loading
-makes Newton chatter (README, "2D on fine meshes with psi = 0"). ``--psi 15`` measures the
-same solver on a problem it can finish. The times per iteration divide by
+makes Newton chatter (README, "2D on fine meshes with psi = 0"). ``--eta 0.004``
+(a Duvaut-Lions viscosity) or ``--psi 15`` makes it one the solver can finish. The times per iteration divide by
 every Newton iteration made, failed attempts included.
 """
 
@@ -44,11 +44,12 @@ def timed(name, fun):
     return wrapper
 
 
-def case_for(steps, psi=0.0):
+def case_for(steps, psi=0.0, eta=0.0):
     return case_from_dict({
         "hopper": {"theta_w": 30.0, "wall_friction": 20.0, "z1": 1.0, "z2": 5.0},
         "material": {"E": 1.0, "nu": 1 / 3, "phi": 30.0, "psi": psi, "c": 0.0, "gamma": 1.0},
-        "discharge": {"u1_bar_max": 4.0, "steps": steps}, "model": {"kind": "2d"}})
+        "discharge": {"u1_bar_max": 4.0, "steps": steps}, "model": {"kind": "2d"},
+        "solver": {"viscosity_2d": eta}})
 
 
 def h_for(triangles, case):
@@ -57,8 +58,8 @@ def h_for(triangles, case):
     return math.sqrt(2 * width * (case.z2 - case.z1) / triangles)
 
 
-def bench(triangles, steps, psi):
-    case = case_for(steps, psi)
+def bench(triangles, steps, psi, eta):
+    case = case_for(steps, psi, eta)
     fe = WedgeFE(case, h=h_for(triangles, case))
     fe.update = timed("return map", fe.update)
     fe.correction = timed("linear solve", fe.correction)
@@ -85,7 +86,7 @@ def bench(triangles, steps, psi):
     n_eval = max(1, CALLS["linear solve"])   # one solve per Newton iteration
     assembly = CLOCK["evaluate"] - CLOCK["return map"]
     print(f"{len(fe.mesh.t.T)} triangles, {fe.ndofs} dofs, {fe.nqp} quadrature points, "
-          f"psi {psi:g}: {len(its)} increments, {status}")
+          f"psi {psi:g}, viscosity_2d {eta:g}: {len(its)} increments, {status}")
     print(f"  per Newton iteration: assembly {assembly / n_eval * 1e3:.1f} ms, return map "
           f"{CLOCK['return map'] / n_eval * 1e3:.1f} ms, linear solve "
           f"{CLOCK['linear solve'] / n_eval * 1e3:.1f} ms over {n_eval} iterations "
@@ -99,9 +100,11 @@ def main():
     p.add_argument("--total", action="store_true", help="filling + 100 discharge increments")
     p.add_argument("--sizes", default="2000,8000,30000")
     p.add_argument("--psi", type=float, default=0.0, help="dilatancy angle (deg)")
+    p.add_argument("--eta", type=float, default=0.0,
+                   help="[solver] viscosity_2d, the Duvaut-Lions relaxation length (u1_bar)")
     args = p.parse_args()
     for n in (int(x) for x in args.sizes.split(",")):
-        bench(n, 100 if args.total else 4, args.psi)
+        bench(n, 100 if args.total else 4, args.psi, args.eta)
 
 
 if __name__ == "__main__":

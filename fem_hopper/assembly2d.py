@@ -98,8 +98,12 @@ class PlaneStrainFE:
         """The material the return map uses at gravity factor ``load``."""
         return self.material
 
+    def material_for(self, u, state, load):
+        """The material of an evaluation at displacement u from ``state``."""
+        return self.material_at(load)
+
     def evaluate(self, u, state, load):
-        sig, C, new = self.update(self.strains(u), state, self.material_at(load))
+        sig, C, new = self.update(self.strains(u), state, self.material_for(u, state, load))
         ne, nq = self.dx.shape
         ij = [(XX, XX), (ZZ, ZZ), (XX, ZZ)]
         D = np.stack([np.stack([C[:, a, b, k, l] for k, l in ij], axis=-1)

@@ -122,6 +122,9 @@ SCHEMA = {
                            "apex tangent as a fraction of the elastic one"),
         "cohesion_2d": ("number", 1e-3, _open(0, 1),
                         "2D: cohesion [gamma z1] given to a cohesionless material"),
+        "viscosity_2d": ("number", 0.0, _nonneg(),
+                         ("2D: Duvaut-Lions relaxation length [u1_bar] in discharge; "
+                          "0 = rate independent")),
     },
 }
 TOP_LEVEL = {"title": ("string", "", None, "free text")}
@@ -168,6 +171,7 @@ class Case:
     max_cutbacks: int = 10
     apex_stiffness: float = 1e-6
     cohesion_2d: float = 1e-3
+    viscosity_2d: float = 0.0
     source: str = field(default="<dict>", compare=False)
     raw: dict = field(default_factory=dict, compare=False, repr=False)
 
@@ -365,7 +369,7 @@ def case_from_dict(data, source="<dict>", base_dir=None):
         slip_scale=float(mo["slip_scale"]),
         max_iterations=s["max_iterations"], tolerance=float(s["tolerance"]),
         max_cutbacks=s["max_cutbacks"], apex_stiffness=float(s["apex_stiffness"]),
-        cohesion_2d=float(s["cohesion_2d"]),
+        cohesion_2d=float(s["cohesion_2d"]), viscosity_2d=float(s["viscosity_2d"]),
         source=source, raw=data)
 
 

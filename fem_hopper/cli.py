@@ -168,10 +168,12 @@ def cmd_run(args):
     write_plots(out, case, writer, model, reference)
     if status != "completed":
         hint = ""
-        if status == "failed" and model == "2d" and case.psi == 0 and case.plasticity:
-            # measured: psi = 15 completes the compare runs that stop with psi = 0
-            hint = (" (2D with psi = 0 stalls on fine meshes and late in discharge: "
-                    "README, \"2D on fine meshes with psi = 0\")")
+        if (status == "failed" and model == "2d" and case.psi == 0 and case.plasticity
+                and case.viscosity_2d == 0):
+            # measured: viscosity_2d = 0.004 completes the compare runs that stop
+            hint = (" (2D with psi = 0 stalls on fine meshes and late in discharge; "
+                    "[solver] viscosity_2d = 0.004 lets it run: README, \"2D on fine "
+                    "meshes with psi = 0\")")
         print(f"error: run {status} at {where}: {reason}; the {len(writer.rows)} finished "
               f"increments are in {out}{hint}", file=sys.stderr)
     elif not args.quiet:

@@ -288,7 +288,8 @@ def run_increments(model, targets, tol=1e-10, max_iterations=25, max_cutbacks=10
             last = (w_new - w, nl - load, nu - u1)
             prev_state = state
             w, load, u1, done = w_new, nl, nu, frac
-            state = {"eps_p": trial["eps_p"], "region": trial["region"]}
+            # u1 is the pseudo-time of a rate-dependent model (2D viscosity_2d)
+            state = {"eps_p": trial["eps_p"], "region": trial["region"], "u1": nu}
             step += 1
             landed = frac == 1.0
             made = model.make_state(w, trial, step, target.filling, u1, load, its, res, seq)

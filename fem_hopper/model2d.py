@@ -301,6 +301,30 @@ class WedgeFE(WedgeBranch, WedgeStates, PlaneStrainFE):
             changes["apex_stiffness"] = self.apex_filling
         return replace(self.material, **changes) if changes else self.material
 
+    def material_for(self, u, state, load):
+        """material_at(load), with the Duvaut-Lions ratio of the increment.
+
+        With ``[solver] viscosity_2d`` eta > 0 the outlet displacement is the
+        pseudo-time: q = eta/(u1 - u1_old), u1 read from u's outlet dofs and
+        u1_old from the converged state (``state["u1"]``, set by the driver).
+        Filling (no outlet motion) stays rate independent. Why: with psi = 0 on
+        fine meshes the rate-independent discharge has no unique incremental
+        solution and Newton chatters (README); the viscosity restores a
+        well-posed increment, and its stresses tend to the rate-independent ones
+        as eta -> 0 (measured in the README).
+        """
+        mat = self.material_at(load)
+        eta = self.case.viscosity_2d
+        if eta <= 0 or not self.case.plasticity:
+            return mat
+        du = self.outlet_u1(u) - state.get("u1", 0.0)
+        return replace(mat, viscous_ratio=eta / du) if du > 0 else mat
+
+    def outlet_u1(self, u):
+        """u1 of a displacement field, from its prescribed outlet dofs."""
+        c = self.coef
+        return float(c @ u[self.bottom] / (c @ c))
+
     def friction(self, u_t):
         """g and dg/du_t: the mobilised fraction of tan(mu) against the slip u_t (< 0 down).
 

@@ -37,6 +37,11 @@ class MohrCoulomb:
     tangent: the exact perfectly plastic apex tangent is zero, which makes the
     global tangent singular where a free surface sits at the apex. The stress
     returned at the apex is exact whatever this value.
+
+    ``viscous_ratio`` q = eta/dt is the Duvaut-Lions viscosity over the
+    increment's pseudo-time, used by the tensor return map only
+    (:func:`fem_hopper.mohr_coulomb_tensor.return_map_tensor`); 0 is rate
+    independent.
     """
 
     E: float
@@ -45,6 +50,7 @@ class MohrCoulomb:
     psi: float
     c: float = 0.0
     apex_stiffness: float = 1e-6
+    viscous_ratio: float = 0.0
 
     @property
     def lam(self):

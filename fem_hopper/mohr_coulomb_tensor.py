@@ -127,7 +127,13 @@ def return_map_tensor(strain, state, mat):
        the second sum being the rotation of the eigenvectors with the strain.
        For (nearly) repeated trial eigenvalues c_ab takes its limit
        D_aa - D_ab.
-    4. eps_p_new = eps - C_el^-1 sigma (exact for every region).
+    4. With ``mat.viscous_ratio`` q = eta/dt > 0 (Duvaut-Lions viscoplasticity,
+       backward Euler), a plastic point takes the overstress form
+       sigma = (sigma_inv + q sigma_tr)/(1 + q) and
+       C = (C_inv + q C_el)/(1 + q), sigma_inv and C_inv being steps 2-3. The
+       yield function on the main plane is then f_tr q/(1 + q); q -> 0 is the
+       rate-independent map.
+    5. eps_p_new = eps - C_el^-1 sigma (exact for every region).
     """
     strain = np.asarray(strain, dtype=float)
     e_tr = strain - state["eps_p"]
@@ -141,6 +147,12 @@ def return_map_tensor(strain, state, mat):
     p = np.flatnonzero(~elastic)
     if p.size:
         C[p] = _rotated_tangent(e[p], s[p], V[p], Dp[p])
+    q = mat.viscous_ratio
+    if q > 0 and p.size:
+        tr = np.trace(e_tr[p], axis1=-2, axis2=-1)[:, None, None]
+        sig_tr = mat.lam * tr * np.eye(3) + 2 * mat.G * e_tr[p]
+        stress[p] = (stress[p] + q * sig_tr) / (1 + q)
+        C[p] = (C[p] + q * _elastic_tensor(mat)) / (1 + q)
     eps_p = strain - _compliance(mat, stress)
     eps_p[elastic] = state["eps_p"][elastic]
     return stress, C, {"eps_p": eps_p, "region": principal["region"]}

@@ -395,3 +395,28 @@ def test_zone_intervals_merge_runs_along_the_wall():
     z = np.array([1.0, 1.5, 2.0, 2.5, 3.0])
     zone = np.array(["passive", "passive", "elastic", "active", "active"])
     assert intervals(z, zone) == "passive 1-1.5, elastic 2, active 2.5-3"
+
+
+def test_viscosity_tends_to_the_rate_independent_discharge():
+    """[solver] viscosity_2d (Duvaut-Lions, pseudo-time u1_bar) leaves filling exactly
+    as it was and moves the discharge wall pressure by an amount that falls with eta:
+    measured at u1_bar = 1 on this mesh 0.95 % of the maximum for eta = 0.01 and
+    0.38 % for eta = 0.004 (first order in eta). Bars: 1 % for 0.004 and a drop of
+    at least 1.6x from 0.01 to 0.004 (2.5x measured; first order gives 2.5x)."""
+    def run(eta):
+        case = wedge_case(discharge={"u1_bar_max": 1.0, "steps": 10, "record": [1.0]},
+                          solver={"viscosity_2d": eta})
+        return [s for s, _, _ in run_increments(WedgeFE(case, h=0.2),
+                                                loading_programme(case))]
+    ref = run(0.0)
+    away = ref[-1].z_bar > 1.2
+    peak = np.nanmax(ref[-1].sigma_n_bar[away])
+    diffs = []
+    for eta in (0.01, 0.004):
+        states = run(eta)
+        fill, fill_ref = (next(s for s in reversed(x) if s.u1_bar == 0.0) for x in (states, ref))
+        np.testing.assert_array_equal(fill.sigma_n_bar, fill_ref.sigma_n_bar)
+        diffs.append(np.nanmax(np.abs(states[-1].sigma_n_bar - ref[-1].sigma_n_bar)[away])
+                     / peak)
+    assert diffs[1] <= 1e-2
+    assert diffs[0] >= 1.6 * diffs[1]

@@ -52,7 +52,10 @@ def test_frame_invariance_and_yield(mat):
     assert set(np.unique(st["region"])) == {0, 1, 2, 3, 4}
 
 
-@pytest.mark.parametrize("mat", MATERIALS)
+VISCOUS = MohrCoulomb(1.0, 0.3, 30.0, 0.0, 0.0, apex_stiffness=0.0, viscous_ratio=0.5)
+
+
+@pytest.mark.parametrize("mat", MATERIALS + [VISCOUS])
 def test_tangent_with_rotation_terms_equals_finite_differences(mat):
     """d sigma / d eps by central differences on all six strain components.
 
@@ -116,3 +119,33 @@ def test_closed_form_plane_eigenframe_equals_numpy_eigh(mat, monkeypatch):
     assert np.abs(sig - sig_ref).max() <= 1e-12 * np.abs(sig_ref).max()
     assert np.abs(C - C_ref).max() <= 1e-12 * np.abs(C_ref).max()
     assert np.array_equal(st["region"], st_ref["region"])
+
+
+def test_duvaut_lions_overstress_and_its_rate_independent_limit():
+    """q = eta/dt > 0: a plastic point's stress is (sigma_inv + q sigma_tr)/(1 + q),
+    so on the main plane f(sigma) = f_tr q/(1 + q) (f is linear there), elastic
+    points are untouched, and q -> 0 gives the rate-independent map. Bars:
+    round-off of O(1e-2) stresses (1e-15 absolute)."""
+    from dataclasses import replace
+    n = 400
+    eps = random_tensors(n, 11)
+    st0 = initial_state_tensor(n)
+    mat = MATERIALS[0]
+    sig0, _, r0 = return_map_tensor(eps, st0, mat)
+    q = 0.5
+    sig, _, r = return_map_tensor(eps, st0, replace(mat, viscous_ratio=q))
+    np.testing.assert_array_equal(r["region"], r0["region"])
+    el = r["region"] == 0
+    np.testing.assert_array_equal(sig[el], sig0[el])
+    tr = np.trace(eps, axis1=1, axis2=2)[:, None, None]
+    sig_tr = mat.lam * tr * np.eye(3) + 2 * mat.G * eps
+    pl = ~el
+    assert pl.sum() > 50
+    np.testing.assert_allclose(sig[pl], (sig0[pl] + q * sig_tr[pl]) / (1 + q), atol=1e-15)
+    plane = r["region"] == 1
+    f = yield_function(np.linalg.eigvalsh(sig[plane]), mat)
+    f_tr = yield_function(np.linalg.eigvalsh(sig_tr[plane]), mat)
+    np.testing.assert_allclose(f, f_tr * q / (1 + q), atol=1e-15)
+    # q = 1e-12 moves a stress by q times its overstress, below 1e-12 |sigma_tr|
+    tiny, _, _ = return_map_tensor(eps, st0, replace(mat, viscous_ratio=1e-12))
+    np.testing.assert_allclose(tiny, sig0, atol=1e-12 * np.abs(sig_tr).max())
