@@ -59,17 +59,27 @@ def _schedule(case):
     return u_max, [float(u) for u in np.geomspace(1e-3 * u_max, u_max, LADDER)[:-1]]
 
 
-def _switch(case, states):
+def _stage1(states):
+    """Indices of the discharge states before the outlet first turns passive, or
+    None if it never does."""
+    out = []
+    for i, s in enumerate(states):
+        if s.u1_bar > 0:
+            if s.zone[0] == "passive":
+                return out
+            out.append(i)
+    return None
+
+
+def _switch(case, states, stage1):
     """u1_bar where the outlet first yields passively (the verification's estimator:
     the yield gap extrapolated to z = 1, then linearly in u1 from the last two
     discharge increments before the outlet zone turns passive)."""
     from .estimators import u1_first_passive
-    elastic = []
-    for s in states:
-        if s.zone[0] == "passive":
-            return u1_first_passive(case.k, elastic)
-        elastic.append((s.u1_bar, s.z_bar, s.sigma_z_bar, s.sigma_x_bar))
-    return math.nan
+    if stage1 is None:
+        return math.nan
+    return u1_first_passive(case.k, [(states[i].u1_bar, states[i].z_bar, states[i].sigma_z_bar,
+                                      states[i].sigma_x_bar) for i in stage1])
 
 
 def fe_point(theta_w, mu, phi, N, nu):
@@ -102,10 +112,12 @@ def fe_point(theta_w, mu, phi, N, nu):
     passive = sn[-1]
     use = passive > PASSIVE_FLOOR * passive.max()
     peak = sn[discharge].max()
-    switch = float(_switch(case, [s for s in states if s.u1_bar > 0]))
+    stage1 = _stage1(states)
+    switch = float(_switch(case, states, stage1))
     local = float((sn[discharge][:, use] / passive[use]).max())
+    outlet = _outlet_local(states, sn, switch, stage1)
     row.update(valid=True,
-               overpressure_local=float(np.nanmax([local, _outlet_local(states, sn, switch)])),
+               overpressure_local=float(np.nanmax([local, outlet])),
                overpressure_global=float(peak / passive.max()),
                peak_over_filling=float(peak / sn[~discharge][-1].max()),
                peak_over_en_discharge=float(peak / en_discharge_max(case)),
@@ -113,17 +125,11 @@ def fe_point(theta_w, mu, phi, N, nu):
     return row
 
 
-def _outlet_local(states, sn, switch):
+def _outlet_local(states, sn, switch, stage1):
     """sigma_n/sigma_n_passive at z = 1 at the switch (nan without one)."""
     from .estimators import at_outlet, at_switch
     if not math.isfinite(switch):
         return math.nan
-    z = states[-1].z_bar
-    passive = at_outlet(z, sn[-1])
-    samples = []
-    for s, row in zip(states, sn):
-        if s.u1_bar > 0 and s.zone[0] == "passive":
-            break
-        if s.u1_bar > 0:
-            samples.append((s.u1_bar, at_outlet(s.z_bar, row) / passive))
-    return float(at_switch(switch, samples))
+    passive = at_outlet(states[-1].z_bar, sn[-1])
+    return float(at_switch(switch, [(states[i].u1_bar, at_outlet(states[i].z_bar, sn[i])
+                                     / passive) for i in stage1]))

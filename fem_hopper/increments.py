@@ -261,8 +261,6 @@ def run_increments(model, targets, tol=1e-10, max_iterations=25, max_cutbacks=10
             except _Diverged as exc:
                 cuts += 1
                 ds *= 0.5
-                if cuts <= max_cutbacks and not (step == 0 and _self_similar(model)):
-                    continue
                 if step == 0 and _self_similar(model):
                     raise SolverError(
                         f"first increment to load {nl:.6g} failed: {exc}; it starts from "
@@ -270,6 +268,8 @@ def run_increments(model, targets, tol=1e-10, max_iterations=25, max_cutbacks=10
                         "increment repeats the same iterations scaled and cut-backs "
                         "were not tried", where="step 1, from the virgin state",
                         kind="solver") from None
+                if cuts <= max_cutbacks:
+                    continue
                 failed = (nl, nu)
                 frac = min(1.0, done + BRANCH_FRACTION)
                 nl, nu = (target.load, target.u1) if frac == 1.0 else (

@@ -398,11 +398,15 @@ class WedgeFE(WedgeBranch, WedgeStates, PlaneStrainFE):
     def equations(self, R):
         return self.P @ R
 
+    def reduced(self, K):
+        """P K T: the tangent on the free and wall-tangential unknowns (CSC)."""
+        return (self.P @ K @ self.T).tocsc()
+
     def correction(self, K, R, dwb):
         dw = np.zeros_like(R)
         dw[self.bottom] = dwb
         rhs = -(self.P @ (R + K[:, self.bottom] @ dwb))
-        Kr = (self.P @ K @ self.T).tocsc()
+        Kr = self.reduced(K)
         # the symmetric-pattern ordering is ~3x faster than SuperLU's default here,
         # and SymmetricMode (diagonal pivots preferred, off-diagonal ones still taken
         # below 0.1 of the column's largest) another 1.5x on 8k triangles, with the

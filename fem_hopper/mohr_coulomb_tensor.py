@@ -84,6 +84,12 @@ def initial_state_tensor(n):
     return {"eps_p": np.zeros((n, 3, 3)), "region": np.zeros(n, dtype=int)}
 
 
+def _elastic_stress(mat, e):
+    """lam tr(e) I + 2 G e for strain tensors (n, 3, 3)."""
+    tr = np.trace(e, axis1=-2, axis2=-1)[:, None, None]
+    return mat.lam * tr * np.eye(3) + 2 * mat.G * e
+
+
 def _compliance(mat, sigma):
     tr = np.trace(sigma, axis1=-2, axis2=-1)[..., None, None]
     return ((1 + mat.nu) * sigma - mat.nu * tr * np.eye(3)) / mat.E
@@ -149,9 +155,7 @@ def return_map_tensor(strain, state, mat):
         C[p] = _rotated_tangent(e[p], s[p], V[p], Dp[p])
     q = mat.viscous_ratio
     if q > 0 and p.size:
-        tr = np.trace(e_tr[p], axis1=-2, axis2=-1)[:, None, None]
-        sig_tr = mat.lam * tr * np.eye(3) + 2 * mat.G * e_tr[p]
-        stress[p] = (stress[p] + q * sig_tr) / (1 + q)
+        stress[p] = (stress[p] + q * _elastic_stress(mat, e_tr[p])) / (1 + q)
         C[p] = (C[p] + q * _elastic_tensor(mat)) / (1 + q)
     eps_p = strain - _compliance(mat, stress)
     eps_p[elastic] = state["eps_p"][elastic]
@@ -161,9 +165,7 @@ def return_map_tensor(strain, state, mat):
 def elastic_update_tensor(strain, state, mat):
     """Linear elastic update with the same signature (yield disabled)."""
     strain = np.asarray(strain, dtype=float)
-    ee = strain - state["eps_p"]
-    tr = np.trace(ee, axis1=-2, axis2=-1)[:, None, None]
-    stress = mat.lam * tr * np.eye(3) + 2 * mat.G * ee
+    stress = _elastic_stress(mat, strain - state["eps_p"])
     n = strain.shape[0]
     return stress, np.broadcast_to(_elastic_tensor(mat), (n, 3, 3, 3, 3)), {
         "eps_p": state["eps_p"], "region": np.zeros(n, dtype=int)}

@@ -92,7 +92,6 @@ def history_row(case, state):
         from .wedge_states import CORNER_Z_BAR
         ok &= state.z_bar > CORNER_Z_BAR
     i = int(np.flatnonzero(ok)[np.argmax(sn[ok])])
-    away = ok if state.fields is not None else np.ones(len(sn), bool)
     xi = state.xi_bar
     # the wall pressure at the moving interface (stage 2 only)
     sn_xi = (float(np.interp(xi, state.z_bar[ok], sn[ok])) if np.isfinite(xi)
@@ -104,7 +103,7 @@ def history_row(case, state):
         "residual": state.residual, "eta_bar": state.eta_bar, "xi_bar": state.xi_bar,
         "sigma_n_max_bar": float(sn[i]), "z_bar_at_sigma_n_max": float(state.z_bar[i]),
         "sigma_n_xi_bar": sn_xi, "sigma_z_bottom_bar": float(state.sigma_z_bar[0]),
-        "passive_fraction": passive_fraction(state.z_bar[away], state.zone[away]),
+        "passive_fraction": passive_fraction(state.z_bar[ok], state.zone[ok]),
     }
 
 

@@ -5,7 +5,7 @@ A mixin of :class:`fem_hopper.model2d.WedgeFE` that answers the driver's
 non-associated flow the outlet-controlled path can lose uniqueness, the
 reduced tangent's eigenvalue nearest 0 crosses zero, and the mode that loses
 its stiffness is not driven by the outlet, so cut-back and arc-length on u1
-cannot pass it. Uses the WedgeFE reduction maps P and T and its evaluate.
+cannot pass it. Uses the WedgeFE reduction (``reduced``) and its evaluate.
 """
 
 from __future__ import annotations
@@ -56,7 +56,7 @@ class WedgeBranch:
 
     def _nearest_eigenpair(self, K):
         """Eigenvalue nearest 0 of the reduced tangent P K T, and its (reduced) vector."""
-        Kr = (self.P @ K @ self.T).tocsc()
+        Kr = self.reduced(K)
         # a fixed start vector: ARPACK's random one made the mode, and so the
         # switch, differ from run to run
         vals, vecs = spla.eigs(Kr, k=1, sigma=0, v0=np.ones(Kr.shape[0]))
