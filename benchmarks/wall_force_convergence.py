@@ -2,8 +2,8 @@
 
 theta_w = 30, mu = 20, phi = 30 deg, N = 5, half meshes of about 2k, 8k and 30k P2
 triangles (benchmarks/bench_2d.py's sizes), psi = 15 deg by default (with psi = 0
-the 30k filling diverges in its first increment, and 8k needs ``--eta 0.004``, the
-``[solver] viscosity_2d``). States: the end of filling and
+the 30k filling diverges in its first increment), with the model's default
+settings (``--eta`` sets ``[solver] viscosity_2d``; 0 is rate independent). States: the end of filling and
 u1_bar = 1, 2, 4. For each state: the largest change of a segment's N_bar between
 successive meshes relative to the largest N_bar, and the observed order from the
 three meshes. Writes the forces to ``--out`` (JSON) as it goes.
@@ -33,7 +33,7 @@ def case_for(eta, psi):
         "hopper": {"theta_w": 30.0, "wall_friction": 20.0, "z1": 1.0, "z2": 5.0},
         "material": {"E": 1.0, "nu": 1 / 3, "phi": 30.0, "psi": psi, "c": 0.0, "gamma": 1.0},
         "discharge": {"u1_bar_max": 4.0, "steps": 8, "record": RECORD},
-        "model": {"kind": "2d"}, "solver": {"viscosity_2d": eta}})
+        "model": {"kind": "2d"}, **({} if eta is None else {"solver": {"viscosity_2d": eta}})})
 
 
 def h_for(triangles, case):
@@ -57,7 +57,8 @@ def forces(triangles, eta, psi):
 def main():
     p = argparse.ArgumentParser()
     p.add_argument("--sizes", default="2000,8000,30000")
-    p.add_argument("--eta", type=float, default=0.0)
+    p.add_argument("--eta", type=float, default=None,
+                   help="[solver] viscosity_2d (default: none given, the model's 0.004)")
     p.add_argument("--psi", type=float, default=15.0)
     p.add_argument("--out", default="wall_force_convergence.json")
     args = p.parse_args()

@@ -7,15 +7,18 @@ positive** for stresses and strains throughout; w and u1 are positive downward;
 
 Layout (each room may import only the rooms above it in this list, and its own):
 
-* ``errors``, ``state``, ``material/``, ``estimators``: exceptions, the State every
-  model yields, the constitutive law, transitions read off FE samples;
+* ``errors``, ``state``, ``material/``, ``estimators``, ``progress``: exceptions, the
+  State every model yields, the constitutive law, transitions read off FE samples,
+  progress on stderr (a bar on a terminal);
 * ``case``: a validated case file;
 * ``theory/``, ``increments``, ``model1d``, ``wedge/``, ``fe_key_results``: the
   closed-form references, the Newton driver, the 1D and the 2D model, the key
   results of a 1D run;
 * ``run``, ``wall_forces``: wires a case to its model and runs it; the segment
   forces on the wall of a State;
-* ``output``, ``plots``: the files of a run;
+* ``output``, ``plots``, ``regularisation``: the files of a run; the measured
+  effect of the 2D discharge viscosity on a run's wall loads;
+* ``session``: one run of one case written into one folder (``run``, ``compare``);
 * ``studies/``: compare and chart;
 * ``verify/``: the verification suite;
 * ``cli``: the command line.

@@ -126,9 +126,9 @@ SCHEMA = {
         "cohesion_2d": ("number", None, _open(0, 1),
                         ("2D: cohesion [gamma z1] given to a cohesionless material; "
                          "default 1e-3")),
-        "viscosity_2d": ("number", 0.0, _nonneg(),
+        "viscosity_2d": ("number", None, _nonneg(),
                          ("2D: Duvaut-Lions relaxation length [u1_bar] in discharge; "
-                          "0 = rate independent")),
+                          "default 0.004, 0 = rate independent")),
     },
 }
 TOP_LEVEL = {"title": ("string", "", None, "free text")}
@@ -177,7 +177,7 @@ class Case:
     # by this, never by the raw TOML)
     apex_stiffness: float | None = None
     cohesion_2d: float | None = None
-    viscosity_2d: float = 0.0
+    viscosity_2d: float | None = None
     source: str = field(default="<dict>", compare=False)
     # the parsed input as given, echoed into summary.json and nothing else
     raw: dict = field(default_factory=dict, compare=False, repr=False)
@@ -412,7 +412,7 @@ def case_from_dict(data: dict, source: str = "<dict>", base_dir=None) -> Case:
         slip_scale=float(mo["slip_scale"]),
         max_iterations=s["max_iterations"], tolerance=float(s["tolerance"]),
         max_cutbacks=s["max_cutbacks"], apex_stiffness=_float_or_none(s["apex_stiffness"]),
-        cohesion_2d=_float_or_none(s["cohesion_2d"]), viscosity_2d=float(s["viscosity_2d"]),
+        cohesion_2d=_float_or_none(s["cohesion_2d"]), viscosity_2d=_float_or_none(s["viscosity_2d"]),
         source=source, raw=data)
 
 

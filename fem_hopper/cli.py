@@ -15,16 +15,14 @@ import time
 from pathlib import Path
 
 from .case import load_case, with_overrides
-from .errors import CaseError, SolverError, TheoryInvalidError
-from .fe_key_results import FEKeyResults
-from .output import RunWriter, prepare_out_dir
-from .plots import write_plots
-from .run import check_case, key_results, model_for, planned_increments, run
+from .errors import CaseError, TheoryInvalidError
+from .output import prepare_out_dir
+from .progress import Bar, Progress
+from .run import check_case, model_for, planned_increments
+from .session import CHECKPOINT, load_checkpoint, run_to_folder
 from .studies.chart import load_sweep, run_chart, write_chart
 from .studies.compare import check_compare, run_compare
 from .theory.derived import derived
-from .theory.model import state_of
-from .theory.slice_theory import SliceTheory
 from .verify.rows import load_thresholds
 from .verify.suite import CHECKS, VERIFICATION_DIR, run_suite
 from .wedge.mesh import wedge_mesh_for_case, write_mesh
@@ -33,29 +31,6 @@ from .wedge.mesh import wedge_mesh_for_case, write_mesh
 def _err(msg, code=2):
     print(f"error: {msg}", file=sys.stderr)
     return code
-
-
-class Progress:
-    """Increment lines on stderr once a run has lasted a second (never with quiet).
-
-    Cut-backs add increments to the plan, so the line counts converged increments
-    and shows the load reached against the final one, not a step "of" a total.
-    """
-
-    def __init__(self, quiet, total, u1_bar_max):
-        self.quiet, self.total, self.u1_bar_max = quiet, total, u1_bar_max
-        self.t0 = self.last = time.perf_counter()
-
-    def __call__(self, state):
-        if self.quiet:
-            return
-        now = time.perf_counter()
-        if now - self.t0 < 1.0 or now - self.last < 0.2:
-            return
-        self.last = now
-        print(f"increment {state.step:5d} ({self.total} planned)  {state.stage:12s} "
-              f"load = {state.load_factor:.3g}  u1_bar = {state.u1_bar:.5g} of "
-              f"{self.u1_bar_max:.5g}  newton = {state.iterations}", file=sys.stderr)
 
 
 def cmd_check(args):
@@ -110,6 +85,10 @@ def _will_run(case):
 
 
 def cmd_run(args):
+    if args.resume:
+        return _resume(args)
+    if not args.case or not args.out:
+        return _err("run needs a CASE and --out OUT (or --resume DIR alone)")
     case = load_case(args.case)
     kind = args.model or case.kind
     case = with_overrides(case, kind=kind)
@@ -122,51 +101,75 @@ def cmd_run(args):
     for warning in check_case(case):
         print(f"warning: {warning}", file=sys.stderr)
     model = model_for(case)
-    gen = run(case, model)
     problem = prepare_out_dir(args.out, args.force)
     if problem:
         return _err(problem)
-    out = Path(args.out)
-    writer = RunWriter(out, case, kind)
-    progress = Progress(args.quiet, planned_increments(case), case.u1_bar_max)
-    status, reason, where, code, stopped_on = "completed", "", "", 0, ""
-    switches = []   # increments reached by a branch switch past a bifurcation (2D)
-    fe_results = FEKeyResults(case) if kind == "1d" else None
+    check = args.check_regularisation
+    if check and not (kind == "2d" and model.viscosity > 0):
+        print("warning: --check-regularisation: this run has no discharge viscosity to "
+              "halve (2D with viscosity_2d > 0 only)", file=sys.stderr)
+        check = False
+    return _execute(args, case, model, Path(args.out), check)
+
+
+def _resume(args):
+    """fem-hopper run --resume DIR: continue the stopped run in DIR from its checkpoint."""
+    if args.case or args.out or args.model or args.mesh or args.check_regularisation:
+        return _err(f"--resume {args.resume} continues that run with its own case and "
+                    "settings: give no CASE, --out, --model, --mesh or "
+                    "--check-regularisation with it")
+    out = Path(args.resume)
     try:
-        for state, recorded, cuts in gen:
-            writer.add(state, recorded, cuts)
-            if fe_results is not None:
-                fe_results.add(state)
-            progress(state)
-            if math.isfinite(state.branch_eigenvalue):
-                switches.append({"u1_bar": state.u1_bar,
-                                 "eigenvalue": state.branch_eigenvalue})
-    except SolverError as exc:
-        status, reason, where, code, stopped_on = "failed", str(exc), exc.where, 1, exc.kind
-    except KeyboardInterrupt:
-        status, reason, code = "interrupted", "interrupted by the user (Ctrl-C)", 130
-        where = f"step {writer.last.step}" if writer.last else "the start"
-    results = key_results(case, fe_results) if status == "completed" else {}
-    extra = {"stopped_on": stopped_on} if stopped_on else None
-    if status != "completed" and writer.record_last():
-        extra = dict(extra or {}, last_converged_recorded=True)
-    if kind == "2d":
-        extra = dict(extra or {}, **model.summary_fields(), branch_switches=switches)
-    summary = writer.finish(status, reason, where, results, extra)
-    reference = None
-    if kind != "theory" and status == "completed" and case.theory_validity()[0]:
-        th = SliceTheory.from_case(case)
-        reference = [state_of(th, th.snapshot(s.u1_bar), s.step) for s, _ in
-                     writer.recorded]
-    write_plots(out, case, kind, writer.recorded, writer.history, reference)
-    if status != "completed":
-        hint = model.failure_hint() if status == "failed" and model is not None else ""
-        print(f"error: run {status} at {where}: {reason}; the {len(writer.history)} finished "
-              f"increments are in {out}{hint}", file=sys.stderr)
+        data = load_checkpoint(out)
+    except FileNotFoundError:
+        return _err(f"--resume {out}: no {CHECKPOINT} there (only a stopped 1d or 2d run "
+                    "can be resumed; a completed run removes its checkpoint)")
+    case = data["case"]
+    pos = data["driver"]
+    if not args.quiet:
+        print(f"resuming {out} at step {pos['step']} (u1_bar {pos['u1']:.6g}, load "
+              f"{pos['load']:.6g})", file=sys.stderr)
+    return _execute(args, case, model_for(case), out, data["check_regularisation"], data)
+
+
+def _execute(args, case, model, out, check, resume=None):
+    """Run (or resume) into ``out`` with progress; the closing line or the error."""
+    kind = case.kind
+    progress = Progress(args.quiet, planned_increments(case), case.u1_bar_max, label=kind)
+    again = Progress(args.quiet, planned_increments(case), case.u1_bar_max,
+                     label="half viscosity")
+    if check and not args.quiet:
+        print(f"--check-regularisation: the run is repeated with viscosity_2d = "
+              f"{model.viscosity / 2:g} at its end", file=sys.stderr)
+    try:
+        o = run_to_folder(case, out, model, progress, check_regularisation=check,
+                          on_check=again, resume=resume)
+    finally:
+        progress.close()
+        again.close()
+    effect = o.summary.get("regularisation", {}).get("half_value_effect")
+    if effect and not args.quiet:
+        print(_effect_line(effect), file=sys.stderr)
+    if o.status != "completed":
+        more = (f"; continue it with: fem-hopper run --resume {out}"
+                if kind != "theory" else "")
+        print(f"error: run {o.status} at {o.where}: {o.reason}; the {len(o.writer.history)} "
+              f"finished increments are in {out}{o.hint}{more}", file=sys.stderr)
     elif not args.quiet:
-        print(f"{kind}: {len(writer.history)} increments in "
-              f"{summary['elapsed_seconds']:.2f} s, results in {out}", file=sys.stderr)
-    return code
+        print(f"{kind}: {len(o.writer.history)} increments in "
+              f"{o.summary['elapsed_seconds']:.2f} s, results in {out}", file=sys.stderr)
+    return o.code
+
+
+def _effect_line(effect):
+    """One line on the half-viscosity check's outcome."""
+    if "half_run_failed" in effect:
+        return f"--check-regularisation: the half-viscosity run stopped: {effect['half_run_failed']}"
+    x = effect["segment_change_over_peak_wall_force"]
+    return (f"--check-regularisation: half the viscosity moves a wall segment force by "
+            f"{100 * x:.3g} % of the peak wall force (segment {effect['segment']}, u1_bar "
+            f"{effect['at_u1_bar']:.4g}; criterion {100 * effect['criterion']:g} %: "
+            f"{'met' if effect['below_criterion'] else 'NOT met'})")
 
 
 def cmd_verify(args):
@@ -218,12 +221,13 @@ def cmd_compare(args):
     case = load_case(args.case)
     check_compare(case)
     problem = prepare_out_dir(args.out, args.force, own=("comparison.csv", "comparison.md",
-                                                         "comparison_wall_forces.csv"))
+                                                         "comparison_wall_forces.csv",
+                                                         "theory", "1d", "2d"))
     if problem:
         return _err(problem)
     if not args.quiet:
         print("compare: running the theory, the 1D and the 2D model", file=sys.stderr)
-    table = run_compare(case, args.out)
+    table = run_compare(case, args.out, quiet=args.quiet)
     if not args.quiet:
         print(f"compare: {len(table)} states in {Path(args.out) / 'comparison.md'}",
               file=sys.stderr)
@@ -244,7 +248,8 @@ def cmd_chart(args):
             f"{args.workers} worker(s)"
         print(f"chart: {n} grid points ({model}) on {where}", file=sys.stderr)
     try:
-        rows = run_chart(grid, nu, args.workers, args.scheduler, model)
+        with Bar(n, "chart", quiet=args.quiet) as bar:
+            rows = run_chart(grid, nu, args.workers, args.scheduler, model, bar.step)
     except OSError as exc:
         return _err(f"--scheduler {args.scheduler}: cannot reach the Dask scheduler ({exc})")
     write_chart(rows, grid, args.out, model)
@@ -264,13 +269,19 @@ def build_parser():
     c.add_argument("case")
     c.set_defaults(func=cmd_check)
     r = sub.add_parser("run", help="run a case and write the output contract")
-    r.add_argument("case")
-    r.add_argument("--out", required=True, help="output folder (refused if not empty)")
+    r.add_argument("case", nargs="?", help="the case file (not with --resume)")
+    r.add_argument("--out", help="output folder (refused if not empty)")
     r.add_argument("--model", choices=("theory", "1d", "2d"), help="overrides [model] kind")
     r.add_argument("--mesh", help="2D: a gmsh mesh instead of [model] mesh (a mesh study "
                    "without edited copies of the case)")
     r.add_argument("--force", action="store_true", help="overwrite a non-empty --out")
     r.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    r.add_argument("--check-regularisation", action="store_true",
+                   help="2D: run again with half the discharge viscosity and write how much "
+                        "the wall segment forces move into summary.json (twice the time)")
+    r.add_argument("--resume", metavar="DIR",
+                   help="continue the stopped 1d/2d run in DIR from its last converged "
+                        "increment (same results as an uninterrupted run)")
     r.set_defaults(func=cmd_run)
     v = sub.add_parser("verify", help="run the verification suite and write its report")
     v.add_argument("--out", required=True, help="report folder (refused if not empty)")

@@ -21,7 +21,11 @@ carries the critical eigenvalue in ``branch_eigenvalue``. A model whose
 same problem (the 2D one with associated flow, say) that the first increment is
 solved with in turn, each from the last, to make the predictor of the real
 solve (:func:`_start_detour`); the driver does the solving, the model only
-hands over the variants.
+hands over the variants. A model with ``contact_update`` (the 2D wall's
+unilateral contact) is asked after each converged solve whether its active set
+changes, and the increment is solved again with the model it returns
+(:func:`_contact`). ``checkpoint`` and ``resume`` save and restore the driver's
+whole position (:func:`run_increments`).
 
 Convergence of an iteration needs both
 
@@ -195,6 +199,39 @@ def _branch_switch(newton, model, w, state, prev_state, load, new_load, new_u1,
     return None
 
 
+# active-set passes of the unilateral wall contact per increment
+CONTACT_PASSES = 6
+
+
+def _contact(newton, model, w, state, load, u1, solved):
+    """(model, newton, solution, settled) after the model's contact active set.
+
+    A model with ``contact_update`` (the 2D wall: Signorini contact) is asked,
+    after each converged solve, whether the solution releases or re-contacts a
+    node; if so the increment is solved again from the same start with the
+    model it returns (predictor: the last solution, projected onto its
+    contact), up to CONTACT_PASSES times. A re-solve that fails, or a set that
+    has not settled by then, keeps the last converged model and solution: a
+    node that flips every pass stays as it was.
+    """
+    if not hasattr(model, "contact_update"):
+        return model, newton, solved, True
+    for _ in range(CONTACT_PASSES):
+        other = model.contact_update(solved[0], solved[1], load)
+        if other is None:
+            return model, newton, solved, True
+        trial_newton = Newton(other, newton.tol, newton.max_iterations)
+        try:
+            again = trial_newton.solve(w, state, load, u1,
+                                       predictor=other.contact_project(solved[0]))
+        except DivergedError:
+            break
+        model, newton = other, trial_newton
+        solved = (again[0], again[1], solved[2] + again[2], again[3],
+                  list(solved[4]) + list(again[4]))
+    return model, newton, solved, model.contact_update(solved[0], solved[1], load) is None
+
+
 def _self_similar(model):
     """True when the model says its gravity problem scales with the load factor.
 
@@ -255,7 +292,8 @@ def _secant(w, last, dload, du1):
 
 
 def run_increments(model, targets, tolerance, max_iterations, max_cutbacks,
-                   predictor="secant") -> Iterator[tuple[State, bool, int]]:
+                   predictor="secant", resume: dict | None = None,
+                   checkpoint=None) -> Iterator[tuple[State, bool, int]]:
     """Yield (State, recorded, cutbacks) for every converged increment.
 
     ``tolerance``, ``max_iterations`` and ``max_cutbacks`` are the case's
@@ -264,6 +302,13 @@ def run_increments(model, targets, tolerance, max_iterations, max_cutbacks,
     "tangent" (the outlet increment pushed through the tangent: plain Newton,
     used by the verification to show its quadratic convergence).
 
+    ``checkpoint(position)``, when given, is called after each yielded State has
+    been taken (the caller has written it) with the driver's whole position: a
+    dict of the displacement, the committed and previous material states, the
+    load, u1, step, predictor data and where in ``targets`` the driver is. Passing
+    that dict back as ``resume`` continues the run from there with the same
+    arithmetic, so a resumed run equals an uninterrupted one to the last bit.
+
     Raises
     ------
     SolverError
@@ -271,15 +316,27 @@ def run_increments(model, targets, tolerance, max_iterations, max_cutbacks,
         increment before it has already been yielded.
     """
     newton = Newton(model, tolerance, max_iterations)
-    w = np.zeros(model.ndofs)
-    state = model.initial_state()
-    load, u1 = 0.0, 0.0
-    step = 0
-    last = None  # (dw, dload, du1) of the last converged increment, for the predictor
-    prev_state, branch = state, None   # the state the last increment started from
-    for target in targets:
-        start = (load, u1)
-        done, ds, cuts = 0.0, 1.0, 0
+    if resume is None:
+        w = np.zeros(model.ndofs)
+        state = model.initial_state()
+        load, u1, step = 0.0, 0.0, 0
+        last = None  # (dw, dload, du1) of the last converged increment, for the predictor
+        prev_state = state   # the state the last increment started from
+        first, start, done, ds, cuts = 0, (0.0, 0.0), 1.0, 1.0, 0
+    else:
+        r = resume
+        w, state, load, u1, step = r["w"], r["state"], r["load"], r["u1"], r["step"]
+        if r.get("released") is not None:
+            model = model.with_contact(r["released"])
+            newton = Newton(model, tolerance, max_iterations)
+        last, prev_state = r["last"], r["prev_state"]
+        first, start, done, ds, cuts = r["target"], r["start"], r["done"], r["ds"], r["cuts"]
+    branch = None
+    for index in range(first, len(targets)):
+        target = targets[index]
+        if index != first or resume is None:
+            start = (load, u1)
+            done, ds, cuts = 0.0, 1.0, 0
         while done < 1.0:
             frac = min(1.0, done + ds)
             new_load, new_u1 = _towards(start, target, frac)
@@ -320,6 +377,8 @@ def run_increments(model, targets, tolerance, max_iterations, max_cutbacks,
                         kind="mechanism" if exc.mechanism else "solver") from None
                 (w_new, trial, its, res, seq), branch = found
                 ds = BRANCH_FRACTION
+            model, newton, (w_new, trial, its, res, seq), settled = _contact(
+                newton, model, w, state, new_load, new_u1, (w_new, trial, its, res, seq))
             last = (w_new - w, new_load - load, new_u1 - u1)
             prev_state = state
             w, load, u1, done = w_new, new_load, new_u1, frac
@@ -327,8 +386,13 @@ def run_increments(model, targets, tolerance, max_iterations, max_cutbacks,
             step += 1
             landed = frac == 1.0
             made = model.make_state(w, trial, Increment(step, target.filling, u1, load, its,
-                                                        res, tuple(seq)))
+                                                        res, tuple(seq), settled))
             if branch is not None:
                 made = replace(made, branch_eigenvalue=branch)
                 branch = None
             yield made, landed and target.recorded, cuts if landed else 0
+            if checkpoint is not None:
+                checkpoint({"w": w, "state": state, "load": load, "u1": u1, "step": step,
+                            "last": last, "prev_state": prev_state, "target": index,
+                            "start": start, "done": done, "ds": ds, "cuts": cuts,
+                            "released": getattr(model, "released", None)})

@@ -154,25 +154,69 @@ class RunWriter:
     recorded state) and ``last`` (the last State).
     """
 
-    def __init__(self, out, case, kind: str):
+    def __init__(self, out, case, kind: str, resume: dict | None = None):
         self.out, self.case, self.kind = Path(out), case, kind
         self.t0 = time.perf_counter()
         self.recorded = []
         self.history = []
         self.newton = {"increments": 0, "iterations": 0, "max_iterations": 0, "cutbacks": 0}
+        self.last = None
         # streams kept open for the whole run (rows are flushed as they come), closed
         # in finish(): a context manager cannot span the run
-        self._hist = open(self.out / "history.csv", "w", newline="")  # noqa: SIM115
-        self._hist_csv = csv.writer(self._hist)
-        self._hist_csv.writerow(HISTORY_COLUMNS)
-        self._prof = open(self.out / "profiles.csv", "w", newline="")  # noqa: SIM115
-        self._prof_csv = csv.writer(self._prof)
-        self._prof_csv.writerow(PROFILE_COLUMNS)
-        self._forces = open(self.out / "wall_forces.csv", "w", newline="")  # noqa: SIM115
-        self._forces_csv = csv.writer(self._forces)
-        self._forces_csv.writerow(WALL_FORCE_COLUMNS)
+        self._hist, self._hist_csv = self._stream("history.csv", HISTORY_COLUMNS, resume)
+        self._prof, self._prof_csv = self._stream("profiles.csv", PROFILE_COLUMNS, resume)
+        self._forces, self._forces_csv = self._stream("wall_forces.csv", WALL_FORCE_COLUMNS,
+                                                      resume)
         (self.out / "fields").mkdir(exist_ok=True)
-        self.last = None
+        if resume is not None:
+            self._resume(resume)
+
+    def _stream(self, name, columns, resume):
+        """An open CSV stream: a new file with its header, or on resume the file cut
+        back to what the checkpoint had written (a row written after it goes)."""
+        path = self.out / name
+        if resume is None:
+            f = open(path, "w", newline="")  # noqa: SIM115
+            writer = csv.writer(f)
+            writer.writerow(columns)
+            return f, writer
+        f = open(path, "r+", newline="")  # noqa: SIM115
+        f.truncate(resume["offsets"][name])
+        f.seek(0, 2)
+        return f, csv.writer(f)
+
+    def _resume(self, snap):
+        self.history = list(snap["history"])
+        self.recorded = list(snap["recorded"])
+        self.newton = dict(snap["newton"])
+        self.last = snap["last"]
+        self.t0 -= snap["elapsed"]
+        # what the stopped run wrote after its checkpoint: the last converged state's
+        # fields and the plots (all written again at the end)
+        for f in [*self.out.glob("fields/state_*.vtu"), *self.out.glob("fields/wall_*.vtu")]:
+            if int(f.stem.split("_")[1]) >= len(self.recorded):
+                f.unlink()
+        for png in self.out.glob("*.png"):
+            png.unlink()
+        write_pvd(self.out / "fields.pvd", [(s.u1_bar, n) for s, n in self.recorded], self.out)
+        axis = self.out / "axis.csv"
+        if axis.exists():
+            with open(axis, "r+") as f:
+                f.truncate(snap["offsets"].get("axis.csv", 0))
+
+    def snapshot(self) -> dict:
+        """What a resumed writer needs (with the recorded States): the rows so far,
+        the Newton counts, the elapsed time and how far each file was written."""
+        offsets = {}
+        for name, f in (("history.csv", self._hist), ("profiles.csv", self._prof),
+                        ("wall_forces.csv", self._forces)):
+            f.flush()
+            offsets[name] = f.tell()
+        axis = self.out / "axis.csv"
+        offsets["axis.csv"] = axis.stat().st_size if axis.exists() else 0
+        return {"history": list(self.history), "recorded": list(self.recorded),
+                "newton": dict(self.newton), "last": self.last, "offsets": offsets,
+                "elapsed": time.perf_counter() - self.t0}
 
     def add(self, state, recorded, cutbacks=0):
         row = history_row(self.case, state)
@@ -212,7 +256,7 @@ class RunWriter:
         name = f"fields/state_{len(self.recorded):04d}.vtu"
         write_vtu(self.out / name, self.case, state, cols)
         self.recorded.append((state, name))
-        write_pvd(self.out / "fields.pvd", [(s.u1_bar, n) for s, n in self.recorded])
+        write_pvd(self.out / "fields.pvd", [(s.u1_bar, n) for s, n in self.recorded], self.out)
 
     def _write_axis(self, state):
         """axis.csv (2D model): sigma_z and sigma_x on the symmetry axis x = 0."""
@@ -327,19 +371,42 @@ def _write_vtu_2d(path, case, fields):
         if name == "stress":
             # ParaView's tensor filters take tension positive: the same tensor, negated
             data["stress_tension_positive"] = -v * scale
-    if "sigma_n_wall_bar" in fields:
-        data["sigma_n_wall_bar"] = fields["sigma_n_wall_bar"]
-        data["sigma_n_wall"] = fields["sigma_n_wall_bar"] * sc
     cells = {k: [np.asarray(v, dtype=float)] for k, v in fields.get("cell_data", {}).items()}
     meshio.write(str(path), meshio.Mesh(np.asarray(fields["points"]) * case.z1,
                                         fields["cells"], point_data=data, cell_data=cells))
+    if "wall" in fields:
+        write_wall_vtu(wall_vtu_name(path), case, fields["wall"])
 
 
-def write_pvd(path, records):
+def wall_vtu_name(path):
+    """The wall polyline's file beside a 2D state's: state_NNNN.vtu -> wall_NNNN.vtu."""
+    path = Path(path)
+    return path.with_name(path.name.replace("state_", "wall_", 1))
+
+
+def write_wall_vtu(path, case, wall):
+    """The 2D wall as a quadratic polyline: sigma_n and tau in Pa and _bar
+    (compression positive, the wall pressure and the friction drag on the wall)."""
+    sc = case.stress_scale
+    pd = wall["point_data"]
+    data = {"sigma_n": pd["sigma_n_bar"] * sc, "sigma_n_bar": pd["sigma_n_bar"],
+            "tau_w": pd["tau_w_bar"] * sc, "tau_w_bar": pd["tau_w_bar"], "z_bar": pd["z_bar"]}
+    meshio.write(str(path), meshio.Mesh(np.asarray(wall["points"]) * case.z1, wall["cells"],
+                                        point_data=data))
+
+
+def write_pvd(path, records, out=None):
+    """The collection of the recorded states, one timestep (u1_bar) each: part 0 the
+    state's VTU, part 1 its wall polyline where one was written (2D, ``out`` given:
+    ParaView opens the two parts as one multiblock dataset)."""
     lines = ['<?xml version="1.0"?>',
              '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">',
              "  <Collection>"]
-    lines += [f'    <DataSet timestep="{u:.12g}" group="" part="0" file="{name}"/>'
-              for u, name in records]
+    for u, name in records:
+        lines.append(f'    <DataSet timestep="{u:.12g}" group="" part="0" file="{name}"/>')
+        wall = wall_vtu_name(name)
+        if out is not None and wall != Path(name) and (Path(out) / wall).exists():
+            lines.append(f'    <DataSet timestep="{u:.12g}" group="" part="1" '
+                         f'file="{wall.as_posix()}"/>')
     lines += ["  </Collection>", "</VTKFile>", ""]
     Path(path).write_text("\n".join(lines))

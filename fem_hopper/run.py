@@ -89,15 +89,17 @@ def model_for(case: Case, **options) -> FEModel | None:
         raise CaseError(f"{case.source}: {exc}") from None
 
 
-def run(case: Case, model: FEModel | None = None,
-        predictor: str = "secant") -> Iterator[tuple[State, bool, int]]:
+def run(case: Case, model: FEModel | None = None, predictor: str = "secant",
+        resume: dict | None = None, checkpoint=None) -> Iterator[tuple[State, bool, int]]:
     """(State, recorded, cutbacks) of every converged increment of ``case``.
 
     The theory (kind "theory") yields its States at the same loads, with no
     cut-backs; every transition is found before the first State, so that a
     theory failure comes before anything is written. An FE run uses ``model``
     (default :func:`model_for`) and the case's ``[solver]`` settings;
-    ``predictor`` as in :func:`fem_hopper.increments.run_increments`.
+    ``predictor``, ``resume`` and ``checkpoint`` as in
+    :func:`fem_hopper.increments.run_increments` (the theory has no checkpoints:
+    it takes a second).
     """
     if case.kind == "theory":
         th = SliceTheory.from_case(case)
@@ -107,7 +109,8 @@ def run(case: Case, model: FEModel | None = None,
         return ((s, s.step in recorded, 0) for s in run_theory(case))
     model = model_for(case) if model is None else model
     return run_increments(model, loading_programme(case), case.tolerance,
-                          case.max_iterations, case.max_cutbacks, predictor)
+                          case.max_iterations, case.max_cutbacks, predictor, resume,
+                          checkpoint)
 
 
 def planned_increments(case: Case) -> int:

@@ -67,6 +67,9 @@ class State:
     # the 2D model's share of the section's area on the yield surface (nan: the slice
     # models, whose plastic share is that of the wall length, from ``zone``)
     plastic_fraction: float = float("nan")
+    # False where the 2D wall contact's active set had not settled when the increment
+    # was accepted (a release whose re-solve failed: the node stayed on the wall)
+    contact_settled: bool = True
 
     def wall_pressure(self, wall_factor: float) -> np.ndarray:
         """sigma_n_bar at z_bar: the model's own, or wall_factor * sigma_x_bar."""
@@ -92,6 +95,7 @@ class Increment:
     iterations: int
     residual: float
     residuals: tuple = ()
+    contact_settled: bool = True
 
 
 def stage_of(zone, filling: bool) -> str:

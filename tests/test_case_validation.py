@@ -140,9 +140,9 @@ def test_the_case_reference_is_generated_from_the_schema():
     # python -c "from fem_hopper.case import schema_reference; print(schema_reference(), end='')"
     from fem_hopper.case import SCHEMA, schema_reference
     assert (ROOT / "docs" / "case_reference.md").read_text() == schema_reference()
-    # the README's hand-written table names every key too (a key added to the schema
-    # and not to the README fails here)
-    readme = (ROOT / "README.md").read_text()
+    # the user guide's hand-written table (with units) names every key too (a key
+    # added to the schema and not to the guide fails here)
+    guide = (ROOT / "docs" / "case_files.md").read_text()
     for table, keys in SCHEMA.items():
         for key in keys:
-            assert f"`[{table}] {key}`" in readme, f"[{table}] {key} missing from README"
+            assert f"`[{table}] {key}`" in guide, f"[{table}] {key} missing from case_files.md"

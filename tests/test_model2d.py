@@ -1,5 +1,6 @@
 """The 2D wedge model: mesh, exact wall constraint, friction law, outputs."""
 
+import json
 import math
 
 import meshio
@@ -37,32 +38,53 @@ def test_mesh_covers_the_trapezoid_with_named_boundaries(tmp_path, half):
     assert ("axis" in back.field_data) == half
 
 
-def test_wall_constraint_is_exact_and_friction_fully_mobilised():
+def test_wall_contact_is_signorini_and_friction_fully_mobilised():
+    """At the end of the run, on every wall node: no penetration (u . n = 0 in
+    contact, u . n <= 0 released), no pull (compressive normal force in contact,
+    zero released) and, in contact, the tangential force tan(mu) times the normal
+    one (fully mobilised friction)."""
     case = wedge_case()
     fe = WedgeFE(case, h=0.3)
-    run = list(run_case(case, fe))
+    last = {}
+    run = list(run_case(case, fe, checkpoint=last.update))
     assert run[-1][0].u1_bar == pytest.approx(1.0)
-    # rebuild the final displacement from a fresh solve to reach the internals
-    w = np.zeros(fe.ndofs)
-    state = fe.initial_state()
-    from fem_hopper.increments import Newton, loading_programme
-    newton = Newton(fe, 1e-10, 25)
-    for target in loading_programme(case):
-        w, trial, *_ = newton.solve(w, state, target.load, target.u1)
-        state = fe.commit(trial, target.u1)
+    # the last increment's start: re-evaluating from it reproduces the converged
+    # (viscous) stresses; from the committed state the return would be rate independent
+    w, state, released = last["w"], last["prev_state"], last["released"]
+    assert released.sum() >= 1        # the wall/free-surface corner node lets go
     ix, iz = fe.wall_nodes[:, 0], fe.wall_nodes[:, 1]
     n = fe.wall_normals
     un = w[ix] * n[:, 0] + w[iz] * n[:, 1]
-    assert np.abs(un).max() <= 1e-14 * np.abs(w).max()
+    contact = ~released
+    assert np.abs(un[contact]).max() <= 1e-14 * np.abs(w).max()
+    assert np.all(un[released] <= 1e-9 * np.abs(w).max())
     from fem_hopper.wedge.assembly import PlaneStrainFE
     R, _, _ = PlaneStrainFE.evaluate(fe, w, state, 1.0)   # internal - gravity, no wall
     f_n = -(R[ix] * n[:, 0] + R[iz] * n[:, 1])        # compressive normal nodal force
     t = np.c_[-n[:, 1], n[:, 0]] * np.sign(n[:, 0])[:, None]   # up along the wall
     f_t = R[ix] * t[:, 0] + R[iz] * t[:, 1]
-    # compressive everywhere but at the free-surface corner, where the regularising
-    # cohesion (1e-3 gamma z1) allows a trace of tension
-    assert np.sum(f_n > 0) >= len(f_n) - 2 and f_n.min() > -0.01 * f_n.max()
-    np.testing.assert_allclose(f_t, fe.tan_mu * f_n, rtol=1e-8, atol=1e-10 * f_n.max())
+    # the contact tolerance (1e-9 of the largest force) and the solver's (1e-10)
+    assert f_n[contact].min() >= -1e-9 * f_n.max()
+    assert np.abs(f_n[released]).max(initial=0.0) <= 1e-8 * f_n.max()
+    np.testing.assert_allclose(f_t[contact], fe.tan_mu * f_n[contact], rtol=1e-8,
+                               atol=1e-10 * f_n.max())
+
+
+def test_the_wall_never_pulls_the_seed_case():
+    """Issue 15: the seed case in 2D (regularised wall) read -0.386 gamma z1 at the
+    wall/free-surface corner with a bilateral wall. With unilateral contact and
+    the lumped recovery no sigma_n is below minus the regularising cohesion's
+    scale (1e-3 gamma z1), at the end of filling and after discharge starts."""
+    case = case_from_dict({
+        "hopper": {"theta_w": 15.0, "wall_friction": 30.0, "z1": 1.0, "z2": 15.0},
+        "material": {"E": 1.0, "nu": 1 / 3, "phi": 30.0, "psi": 0.0, "c": 0.0, "gamma": 1.0},
+        "discharge": {"u1_bar_max": 2.0, "steps": 4, "record": [2.0]},
+        "model": {"kind": "2d", "wall_law": "regularised"}})
+    states = [s for s, r, _ in run_case(case) if r]
+    assert len(states) == 2
+    for s in states:
+        sn = s.sigma_n_bar[np.isfinite(s.sigma_n_bar)]
+        assert sn.min() >= -1e-3 and sn.max() > 3.0
 
 
 def test_mesh_file_without_a_wall_is_refused(tmp_path):
@@ -83,9 +105,28 @@ def test_run_2d_writes_fields_that_pyvista_reads(case_file, tmp_path):
     r = cli("run", case, "--out", out, "--quiet")
     assert r.returncode == 0, r.stderr
     grid = pv.read(out / "fields" / "state_0001.vtu")
-    for name in ("displacement", "stress", "sigma_1", "sigma_3", "sigma_n_wall",
+    for name in ("displacement", "stress", "sigma_1", "sigma_3",
                  "plastic_strain", "plastic_fraction"):
         assert name in grid.array_names
+    # the wall values on the wall polyline, part 1 of the PVD: no NaN padding, every
+    # point but the outlet corner's finite, and the same sigma_n as profiles.csv
+    wall = pv.read(out / "fields" / "wall_0001.vtu")
+    sn = np.asarray(wall.point_data["sigma_n_bar"])
+    assert np.asarray(wall.points)[:, 0].min() > 0   # a half mesh: the right wall only
+    assert np.isfinite(sn).sum() == sn.size - 1
+    assert wall.n_cells == (sn.size - 1) // 2 and "tau_w" in wall.array_names
+    assert 'part="1" file="fields/wall_0001.vtu"' in (out / "fields.pvd").read_text()
+    multi = pv.read(out / "fields.pvd")
+    assert multi.n_blocks == 2
+    import csv
+    last = [r for r in csv.DictReader((out / "profiles.csv").read_text().splitlines())
+            if r["step"] == str(json.loads((out / "summary.json").read_text())
+                                ["last_converged"]["step"])]
+    zw, ok = np.asarray(wall.point_data["z_bar"]), np.isfinite(sn)
+    for r in last:
+        if r["sigma_n_bar"] not in ("", "nan"):
+            k = np.argmin(np.abs(zw - float(r["z_bar"])) + np.where(ok, 0, 1e9))
+            assert sn[k] == pytest.approx(float(r["sigma_n_bar"]), rel=1e-9, abs=1e-12)
     frac = np.asarray(grid.cell_data["plastic_fraction"])
     assert frac.min() >= 0 and frac.max() <= 1 and frac.max() > 0
     assert (out / "plastic_0001.png").stat().st_size > 5000
@@ -164,6 +205,16 @@ def test_compare_writes_the_three_models_side_by_side(case_file, tmp_path):
     for zone in ("Body of the wall", "Top quarter", "Near the outlet", "Overpressure"):
         assert zone in verdict
     assert (out / "compare_0001.png").stat().st_size > 1000
+    # each model's own run folder, as `fem-hopper run` writes it: its summary is the
+    # model's, and the compare's sigma_n at the recorded states is the run's own
+    for m in ("theory", "1d", "2d"):
+        summary = json.loads((out / m / "summary.json").read_text())
+        assert summary["model"] == m and summary["status"] == "completed"
+        assert f"`{m}/`" in md
+    with open(out / "2d" / "wall_forces.csv") as f:
+        forces = [r for r in csv.DictReader(f) if r["step"] == str(summary["last_converged"]["step"])]
+    assert len(forces) == 10
+    assert summary["regularisation"]["viscosity_2d_source"] == "model default"
 
 
 def test_compare_refuses_an_invalid_theory_case(case_file, tmp_path):
@@ -342,7 +393,7 @@ def test_full_width_model_is_symmetric_and_equals_the_half_model():
         scale = np.abs(a.sigma_n_bar[sel]).max()
         assert np.abs(np.interp(a.z_bar[sel], b.z_bar, b.sigma_n_bar)
                       - a.sigma_n_bar[sel]).max() <= 1e-10 * scale
-        p, sn = b.fields["points"], b.fields["sigma_n_wall_bar"]
+        p, sn = b.fields["wall"]["points"], b.fields["wall"]["point_data"]["sigma_n_bar"]
         right = np.isclose(p[:, 0], p[:, 2] * tw, atol=1e-9) & np.isfinite(sn)
         left = np.isclose(p[:, 0], -p[:, 2] * tw, atol=1e-9) & np.isfinite(sn)
         r, l = np.argsort(p[right, 2]), np.argsort(p[left, 2])
@@ -357,7 +408,8 @@ def test_discharge_passes_a_bifurcation_by_a_branch_switch(tmp_path):
     same increments up to u1_bar = 5.736): at u1_bar = 5.2655 the tangent of the
     converged state has a negative real eigenvalue (measured -9.5e-4) and plain
     cut-back stalls, since the critical mode is not driven by the outlet. The run
-    must pass it by a branch switch that summary.json reports, and the switched
+    must pass it by a branch switch that summary.json reports (rate independent,
+    viscosity_2d = 0), and the switched
     state must be close to the last one before it (a branch next to the old path,
     not a jump: the max sigma_n moves by 1.7e-5 of its maximum at this switch and
     by 1e-3 and 3e-3 at the two later ones of the full run; bar 5 %)."""
@@ -367,6 +419,9 @@ def test_discharge_passes_a_bifurcation_by_a_branch_switch(tmp_path):
     text = src.read_text().replace("u1_bar_max = 14.34", "u1_bar_max = 5.736") \
         .replace("steps = 60", "steps = 24").replace("record = [0.3089, 6.114, 14.34]",
                                                      "record = [0.3089]")
+    # rate independent: the default discharge viscosity takes the run round the
+    # bifurcation without a switch, and the switch is what this test is about
+    text += "\n[solver]\nviscosity_2d = 0.0\n"
     case = tmp_path / "c.toml"
     case.write_text(text)
     r = cli("run", case, "--model", "2d", "--out", tmp_path / "o", "--quiet")

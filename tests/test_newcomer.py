@@ -10,7 +10,7 @@ import meshio
 import numpy as np
 from conftest import ROOT, cli, merged, write_case
 
-from fem_hopper.cli import Progress
+from fem_hopper.progress import Bar, Progress
 from fem_hopper.state import State
 from fem_hopper.wedge.mesh import wedge_mesh, write_mesh
 
@@ -118,6 +118,37 @@ def test_progress_counts_increments_not_steps_of_a_total():
     with redirect_stderr(err):
         quiet(state)
     assert err.getvalue() == ""
+
+
+class _Terminal(io.StringIO):
+    def isatty(self):
+        return True
+
+
+def test_progress_is_a_bar_on_a_terminal_and_quiet_when_asked():
+    """On a TTY the run's progress is a tqdm bar over u1_bar with the increment, load
+    and Newton iterations; on a file it is the increment lines; --quiet: nothing."""
+    state = State(step=7, stage="discharge", u1_bar=30.0, load_factor=1.0,
+                  z_bar=np.zeros(2), w_bar=np.zeros(2), sigma_z_bar=np.zeros(2),
+                  sigma_x_bar=np.zeros(2), sigma_y_bar=np.zeros(2), zone=np.array(["a"] * 2),
+                  iterations=4)
+    tty = _Terminal()
+    progress = Progress(False, 20, 60.0, label="2d", stream=tty)
+    progress(state)
+    progress.close()
+    text = tty.getvalue()
+    assert "u1_bar 30/60" in text and "increment 7" in text and "newton 4" in text
+    assert "(20 planned)" not in text        # the bar, not the log line
+    for quiet in (True, False):
+        tty = _Terminal()
+        with Bar(3, "verify", quiet=quiet, stream=tty) as bar:
+            bar.step("verify: 1 constitutive law")
+        assert (tty.getvalue() == "") == quiet
+        assert "1/3" in tty.getvalue() or quiet
+    log = io.StringIO()
+    with Bar(3, "verify", stream=log) as bar:
+        bar.step("verify: 1 constitutive law")
+    assert log.getvalue() == "verify: 1 constitutive law\n"
 
 
 def test_2d_vtu_has_the_p2_nodes_and_a_tension_positive_tensor(case_file, tmp_path):

@@ -15,7 +15,6 @@ from fem_hopper.run import model_for, run
 from fem_hopper.state import Increment
 from fem_hopper.theory.slice_theory import SliceTheory
 from fem_hopper.wall_forces import segment_forces, wall_forces
-from fem_hopper.wedge.assembly import PlaneStrainFE
 
 WEDGE = {"hopper": {"theta_w": 30.0, "wall_friction": 20.0, "z1": 1.0, "z2": 5.0},
          "material": {"E": 1.0, "nu": 1 / 3, "phi": 30.0, "psi": 0.0, "c": 0.0, "gamma": 1.0}}
@@ -59,28 +58,25 @@ def _converged_2d(h):
     for t in loading_programme(case):
         w, trial, *_ = newton.solve(w, st, t.load, t.u1)
         st = fe.commit(trial, t.u1)
-    R, _, _ = PlaneStrainFE.evaluate(fe, w, st, 1.0)     # internal - gravity, no wall law
+    # internal - gravity, no wall law, from the converged stresses (re-evaluating from
+    # the committed state would return the viscous stress rate independently)
+    R = fe.internal_force(trial["sigma"]) - fe.weight
     return case, fe, fe.make_state(w, trial, Increment(1, False, 1.0, 1.0, 1, 0.0)), R
 
 
-def test_2d_segment_total_is_the_wall_reactions_plus_the_corner_share():
-    """The recovered pressure p solves M p = R_n on the wall nodes but the corner
-    (whose reaction holds the outlet's too), so its integral is the sum of those
-    nodal normal reactions plus the corner basis function's share, the integral of
-    p phi_corner over the first edge: an identity, to round-off."""
+def test_2d_segment_total_is_the_wall_reactions():
+    """The recovered pressure is p_i = f_i / m_i on the wall nodes but the corner
+    (whose reaction holds the outlet's too; p = 0 there), m_i the lumped P2 wall
+    mass (Simpson's weights), and the segments integrate the P2 interpolant
+    exactly, which is Simpson's rule: the total is the sum of those nodal normal
+    reactions, an identity to round-off."""
     case, fe, state, R = _converged_2d(0.4)
     n = fe.wall_normals
     right = n[:, 0] > 0
     ix, iz = fe.wall_nodes[right, 0], fe.wall_nodes[right, 1]
     reactions = -(R[ix] * n[right, 0] + R[iz] * n[right, 1]).sum()
-    z, p = state.z_bar, np.nan_to_num(state.sigma_n_bar)
-    length = (z[2] - z[0]) / math.cos(math.radians(case.theta_w))
-    x, wq = np.polynomial.legendre.leggauss(3)
-    t = 0.5 * (x + 1)
-    p_edge = p[1] * 4 * t * (1 - t) + p[2] * t * (2 * t - 1)
-    corner = float(np.sum(0.5 * wq * p_edge * (1 - t) * (1 - 2 * t))) * length
     _, _, N, T = wall_forces(case, state)
-    assert N.sum() == pytest.approx(reactions + corner, rel=1e-10)
+    assert N.sum() == pytest.approx(reactions, rel=1e-12)
     # fully mobilised friction: T = tan(mu) N on every segment
     np.testing.assert_allclose(T, case.tan_mu * N, rtol=1e-12)
 

@@ -125,7 +125,7 @@ def return_map_tensor(strain: np.ndarray, state: dict,
     2. The principal return (``return_map``) gives the principal stresses s_a
        and their derivatives D_ab = d s_a / d e_b. The returned stress is
        sigma = sum_a s_a n_a n_a: the return does not rotate the axes.
-    3. The tangent of this isotropic tensor function is
+    3. The tangent of this isotropic tensor function is::
 
            C = sum_ab D_ab (n_a n_a)(n_b n_b)
              + sum_(a != b) c_ab (n_a n_b) sym(n_a n_b),

@@ -124,23 +124,35 @@ def radial_point(args):
     return {"radial_sigma_n_over_gamma_z": f.sigma_n_over_gamma_z, "mass_flow": mass_flow(f)}
 
 
-def _map(fun, items, workers, scheduler):
-    """fun over items, in order: on a Dask cluster, local processes or serially."""
+def _map(fun, items, workers, scheduler, done=None):
+    """fun over items, in order: on a Dask cluster, local processes or serially;
+    ``done()`` is called as each result arrives (in order; at once on Dask)."""
+    done = done or (lambda: None)
     if scheduler:
         try:
             from dask.distributed import Client
         except ImportError:
             raise CaseError("--scheduler needs Dask: pip install -e '.[dask]'") from None
         with Client(scheduler) as client:
-            return client.gather(client.map(fun, items, pure=False))
+            out = client.gather(client.map(fun, items, pure=False))
+        for _ in out:
+            done()
+        return out
+    out = []
     if workers > 1:
         with ProcessPoolExecutor(max_workers=workers) as pool:
-            return list(pool.map(fun, items, chunksize=max(1, len(items) // (4 * workers))))
-    return [fun(p) for p in items]
+            for r in pool.map(fun, items, chunksize=max(1, len(items) // (4 * workers))):
+                out.append(r)
+                done()
+        return out
+    for p in items:
+        out.append(fun(p))
+        done()
+    return out
 
 
 def run_chart(grid: dict, nu: float, workers: int = 1, scheduler: str | None = None,
-              model: str = "theory") -> list[dict]:
+              model: str = "theory", done=None) -> list[dict]:
     """Rows of every grid point, in grid order.
 
     ``workers`` local processes, or, with ``scheduler`` (a Dask scheduler address,
@@ -148,9 +160,10 @@ def run_chart(grid: dict, nu: float, workers: int = 1, scheduler: str | None = N
     is "theory" (the slice theory) or "1d" (the 1D FE, some 100x slower a point).
     Every row also carries the radial stress field's wall pressure and the flow
     pattern (:func:`radial_point`), computed once per (theta_w, mu, phi).
+    ``done()`` is called once per grid point computed (a progress bar).
     """
     pts = [(*p, nu, model) for p in itertools.product(*(grid[a] for a in AXES))]
-    rows = _map(point, pts, workers, scheduler)
+    rows = _map(point, pts, workers, scheduler, done)
     triples = sorted({p[:3] for p in pts})
     radial = dict(zip(triples, _map(radial_point, triples, workers, scheduler)))
     return [dict(r, **radial[p[:3]]) for r, p in zip(rows, pts)]

@@ -2,9 +2,10 @@
 
 Writes ``comparison.csv`` (z_bar and sigma_n_bar of each model at each recorded
 state, on a common grid), ``comparison_wall_forces.csv`` (each model's segment
-wall forces, :mod:`fem_hopper.wall_forces`), ``compare_NNNN.png`` (the three wall pressures per
-state), and ``comparison.md``: the differences (max, and at the peak) and how far
-the 2D stress departs from depending on z alone (the spread of sigma_z across
+wall forces, :mod:`fem_hopper.wall_forces`), ``compare_NNNN.png`` (the three wall
+pressures per state), one folder per model (``theory/``, ``1d/``, ``2d/``: what
+``fem-hopper run`` writes for it, summary.json included), and ``comparison.md``:
+the differences (max, and at the peak) and how far the 2D stress departs from depending on z alone (the spread of sigma_z across
 the width, the width-mean of sigma_z against the slice's sigma_z, the shear at
 mid-width). Normalised units, compression positive. The 2D outlet corner is a
 stress singularity: 2D differences are taken over z_bar > 1.2.
@@ -18,9 +19,11 @@ from pathlib import Path
 import numpy as np
 
 from ..case import Case, with_overrides
-from ..errors import CaseError, SolverError
+from ..errors import CaseError
 from ..plots import plot_compare
-from ..run import run
+from ..progress import Progress
+from ..run import planned_increments
+from ..session import run_to_folder
 from ..theory.radial import radial_field
 from ..theory.slice_theory import SliceTheory
 from ..wall_forces import wall_forces, wall_totals
@@ -56,22 +59,33 @@ def check_compare(case: Case) -> None:
                         f"is not < [material] phi = {case.phi:g} deg (the 2D model needs it)")
 
 
-def _recorded(case, kind):
-    """Recorded States of one model (end of filling first), the failure if any, the
-    branch switches, and the largest segment mean wall pressure of every discharge
-    increment (for the overpressure factor)."""
-    out, switches, peaks = [], [], []
+def _recorded(case, kind, folder, quiet=True):
+    """Run one model into ``folder`` (what ``fem-hopper run`` writes: summary.json,
+    history.csv, wall_forces.csv, fields, plots) and return its recorded States
+    (end of filling first), the failure if any, the branch switches, and the
+    largest segment mean wall pressure of every discharge increment (for the
+    overpressure factor)."""
+    switches, peaks = [], []
+
+    progress = Progress(quiet, planned_increments(case), case.u1_bar_max, label=kind)
+
+    def seen(s):
+        progress(s)
+        if np.isfinite(s.branch_eigenvalue):
+            switches.append(s.u1_bar)
+        if s.u1_bar > 0:
+            peaks.append(wall_totals(case, s)[2])
+
+    folder.mkdir(parents=True, exist_ok=True)
     try:
-        for s, recorded, _ in run(with_overrides(case, kind=kind)):
-            if recorded:
-                out.append(s)
-            if np.isfinite(s.branch_eigenvalue):
-                switches.append(s.u1_bar)
-            if s.u1_bar > 0:
-                peaks.append(wall_totals(case, s)[2])
-    except SolverError as exc:
-        return out, f"{exc} ({exc.where})", switches, peaks
-    return out, "", switches, peaks
+        o = run_to_folder(with_overrides(case, kind=kind), folder, on_state=seen)
+    finally:
+        progress.close()
+    out = [s for s, _ in o.writer.recorded]
+    if o.summary.get("last_converged_recorded"):
+        out = out[:-1]   # written for the user, not one of the case's records
+    why = f"{o.reason} ({o.where})" if o.status != "completed" else ""
+    return out, why, switches, peaks
 
 
 def _on_grid(z, zs, values):
@@ -106,10 +120,13 @@ def width_profile(fields, levels):
     return out
 
 
-def run_compare(case: Case, out) -> list[dict]:
-    """Run the three models and write the comparison into ``out``; returns the table rows."""
+def run_compare(case: Case, out, quiet: bool = True) -> list[dict]:
+    """Run the three models and write the comparison into ``out``; returns the table rows.
+
+    Progress of each model's run on stderr unless ``quiet``
+    (:class:`fem_hopper.progress.Progress`)."""
     out = Path(out)
-    res = {m: _recorded(case, m) for m in MODELS}
+    res = {m: _recorded(case, m, out / m, quiet) for m in MODELS}
     radial = radial_field(case.theta_w, case.wall_friction, case.phi)
     th = SliceTheory.from_case(case)
     passive = (lambda zz: case.wall_factor * th.top.sigma_x(zz)) if case.plasticity else None
@@ -298,14 +315,17 @@ def _write_md(case, out, table, failures, corner, switches=(), verdict=()):
              "(sigma_bar = sigma/(gamma z1)), compression positive. 2D differences and "
              f"peaks over z_bar > {corner:g}: the outlet corner is singular."), ""]
     lines += ["## Verdict", "", *verdict, ""]
+    lines += [("Each model's own run, as `fem-hopper run` writes it (summary.json, "
+               "history.csv, wall_forces.csv, fields.pvd, plots), is in "
+               + ", ".join(f"`{m}/`" for m in MODELS) + "."), ""]
     for m, why in failures.items():
         if why:
             lines += [(f"**The {m} run stopped early**: {why}. Only the states it reached "
                       "are compared."), ""]
     if switches:
         lines += [("**The 2d run switched branch** at a bifurcation (a near-zero or "
-                   "negative eigenvalue of its tangent; `fem-hopper run --model 2d` lists "
-                   "them in its summary.json) "
+                   "negative eigenvalue of its tangent; `2d/summary.json` lists them under "
+                   "`branch_switches`) "
                    "at u1_bar = "
                    + ", ".join(f"{u:.4g}" for u in switches) + "."), ""]
     lines += [("| state | u1_bar | 1D vs theory | 2D vs theory | 2D vs 1D | peak theory (z) "

@@ -30,7 +30,7 @@ and chi the angle of the major principal stress sigma_1 from e_theta
     sigma_rtheta = -p A sin 2chi,  sigma_hoop = p (1 + A)  (cone),
 
 and p = gamma r s(theta). Each d_r gives gamma s-terms, so the two equations
-become two linear equations in s' and chi'. For the wedge their solution is
+become two linear equations in s' and chi'. For the wedge their solution is::
 
     s'   = (sin(theta + 2chi) + s sin 2chi) / (cos 2chi + A),
     chi' = (cos theta + A cos(theta + 2chi) + s (1 - 2A cos 2chi - 3A^2))

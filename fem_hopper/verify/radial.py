@@ -113,13 +113,12 @@ WINDOW = (1.2, 3.0)
 
 def discharge_against_radial(theta_w, mu, phi, h=None, u1_bar=15.0, steps=60):
     """(2D mean wall pressure / the radial field's over WINDOW, 2D plastic fraction there)
-    at u1_bar, from a 2D run with ``[solver] viscosity_2d = 0.004`` (the default
-    settings stop early on these cases: issue 15)."""
+    at u1_bar, from a 2D run with the model's default settings (its discharge
+    viscosity, 0.004, included: rate independent these runs stop early)."""
     case = case_from_dict({
         "hopper": {"theta_w": theta_w, "wall_friction": mu, "z1": 1.0, "z2": 5.0},
         "material": {"E": 1.0, "nu": 1 / 3, "phi": phi, "psi": 0.0, "c": 0.0, "gamma": 1.0},
-        "discharge": {"u1_bar_max": u1_bar, "steps": steps}, "model": {"kind": "2d"},
-        "solver": {"viscosity_2d": 0.004}})
+        "discharge": {"u1_bar_max": u1_bar, "steps": steps}, "model": {"kind": "2d"}})
     last = None
     for state, _, _ in run(case, model_for(case, h=h)):
         last = state

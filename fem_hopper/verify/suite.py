@@ -11,11 +11,11 @@ from __future__ import annotations
 
 import os
 import platform
-import sys
 import time
 from importlib import resources
 from pathlib import Path
 
+from ..progress import Bar
 from . import figures
 from .common import PAPER_CASES, QUICK_CASES
 from .constitutive import check_constitutive
@@ -35,9 +35,53 @@ CHECKS = ("constitutive", "elastic", "plastic", "newton", "dilatancy", "paper", 
 VERIFICATION_DIR = Path(str(resources.files("fem_hopper.verify") / "data"))
 
 
-def _say(quiet, msg):
-    if not quiet:
-        print(msg, file=sys.stderr, flush=True)
+
+
+def _run_checks(checks, thresholds, cases_dir, cases, quick, out, fig_dir, done, say):
+    """Run the selected checks in order, appending their records to ``done``;
+    ``say(message)`` as each starts (a progress bar's step)."""
+    if "constitutive" in checks:
+        say("verify: 1 constitutive law")
+        done.append(check_constitutive(thresholds))
+    if "elastic" in checks:
+        say("verify: 2 elastic 1D FE")
+        rec, curves = check_elastic(thresholds, cases_dir, cases)
+        figures.elastic_convergence(curves, fig_dir / "elastic_convergence.png")
+        rec.figures.append("elastic_convergence.png")
+        done.append(rec)
+    runs = {}
+    if "plastic" in checks or "newton" in checks:
+        say("verify: 3 elasto-plastic 1D FE")
+        plots = []
+
+        def draw(name, case, th, kr, meshes):
+            figures.plastic_convergence(name, meshes, th, kr, fig_dir / f"convergence_{name}.png")
+            figures.sigma_n_profiles(name, case, th, meshes[-1], fig_dir / f"sigma_n_{name}.png")
+            plots.extend([f"convergence_{name}.png", f"sigma_n_{name}.png"])
+
+        rec, runs = check_plastic(thresholds, cases_dir, cases, draw)
+        rec.figures.extend(plots)
+        if "plastic" in checks:
+            done.append(rec)
+    if "newton" in checks:
+        say("verify: 4 Newton")
+        rec, seqs = check_newton(thresholds, cases_dir, runs)
+        figures.newton_sequences(seqs, fig_dir / "newton.png")
+        rec.figures.append("newton.png")
+        done.append(rec)
+    if "dilatancy" in checks:
+        say("verify: 5 dilatancy")
+        done.append(check_dilatancy(thresholds, cases_dir, cases[:1] if quick else cases[::3]))
+    if "paper" in checks:
+        say("verify: 6 the paper's numbers (through the command line)")
+        done.append(check_paper(thresholds, cases_dir, out / "paper_runs"))
+    if "plane2d" in checks:
+        say("verify: 7 2D assembly and wedge model")
+        done.append(check_plane2d(thresholds, quick,
+                                  lambda name, c: figures.prandtl(c, fig_dir / f"{name}.png")))
+    if "radial" in checks:
+        say("verify: 8 radial stress field")
+        done.append(check_radial(thresholds, quick))
 
 
 def run_suite(out, quick=False, verification_dir=VERIFICATION_DIR, checks=CHECKS,
@@ -51,48 +95,8 @@ def run_suite(out, quick=False, verification_dir=VERIFICATION_DIR, checks=CHECKS
     cases_dir = Path(verification_dir) / "cases"
     cases = QUICK_CASES if quick else PAPER_CASES
     done = []
-    if "constitutive" in checks:
-        _say(quiet, "verify: 1 constitutive law")
-        done.append(check_constitutive(thresholds))
-    if "elastic" in checks:
-        _say(quiet, "verify: 2 elastic 1D FE")
-        rec, curves = check_elastic(thresholds, cases_dir, cases)
-        figures.elastic_convergence(curves, fig_dir / "elastic_convergence.png")
-        rec.figures.append("elastic_convergence.png")
-        done.append(rec)
-    runs = {}
-    if "plastic" in checks or "newton" in checks:
-        _say(quiet, "verify: 3 elasto-plastic 1D FE")
-        plots = []
-
-        def draw(name, case, th, kr, meshes):
-            figures.plastic_convergence(name, meshes, th, kr, fig_dir / f"convergence_{name}.png")
-            figures.sigma_n_profiles(name, case, th, meshes[-1], fig_dir / f"sigma_n_{name}.png")
-            plots.extend([f"convergence_{name}.png", f"sigma_n_{name}.png"])
-
-        rec, runs = check_plastic(thresholds, cases_dir, cases, draw)
-        rec.figures.extend(plots)
-        if "plastic" in checks:
-            done.append(rec)
-    if "newton" in checks:
-        _say(quiet, "verify: 4 Newton")
-        rec, seqs = check_newton(thresholds, cases_dir, runs)
-        figures.newton_sequences(seqs, fig_dir / "newton.png")
-        rec.figures.append("newton.png")
-        done.append(rec)
-    if "dilatancy" in checks:
-        _say(quiet, "verify: 5 dilatancy")
-        done.append(check_dilatancy(thresholds, cases_dir, cases[:1] if quick else cases[::3]))
-    if "paper" in checks:
-        _say(quiet, "verify: 6 the paper's numbers (through the command line)")
-        done.append(check_paper(thresholds, cases_dir, out / "paper_runs"))
-    if "plane2d" in checks:
-        _say(quiet, "verify: 7 2D assembly and wedge model")
-        done.append(check_plane2d(thresholds, quick,
-                                  lambda name, c: figures.prandtl(c, fig_dir / f"{name}.png")))
-    if "radial" in checks:
-        _say(quiet, "verify: 8 radial stress field")
-        done.append(check_radial(thresholds, quick))
+    with Bar(len(checks), "verify", quiet) as bar:
+        _run_checks(checks, thresholds, cases_dir, cases, quick, out, fig_dir, done, bar.step)
     rows = [r for rec in done for r in rec.rows]
     meta = {"quick": quick, "checks": list(checks), "cases": list(cases),
             "passed": all(r.passed for r in rows), "total_rows": len(rows),

@@ -2,8 +2,9 @@
 
 Lives here: the triangular wedge mesh generator and reader (:mod:`.mesh`), the
 plane-strain P2 assembly with the tensor return map (:mod:`.assembly`), the
-wedge model that answers the Newton driver (:mod:`.model`: walls, outlet,
-friction, start variants, what it refuses), what it reports of a converged
+wedge model that answers the Newton driver (:mod:`.model`: constraints, outlet,
+regularisations, start variants, what it refuses), its walls (:mod:`.walls`:
+friction, unilateral contact, the wall pressure), what it reports of a converged
 state (:mod:`.states`) and its branch switch at bifurcations (:mod:`.branch`).
 Normalised units, compression positive.
 

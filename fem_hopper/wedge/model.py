@@ -12,13 +12,15 @@ return map at every quadrature point.
 
 Boundary conditions
 -------------------
-* wall (x = +-z tan(theta_w)): no penetration, u . n = 0, exact: each wall
-  node keeps one unknown, its tangential displacement u_t (u = t u_t). Its
+* wall (x = +-z tan(theta_w)): unilateral contact (:mod:`.walls`); a node in
+  contact has no penetration, u . n = 0, exact: it keeps one unknown, its
+  tangential displacement u_t (u = t u_t). Its
   equation is the nodal balance along d = t + tan(mu) n, which says that the
   wall's tangential nodal force on the material is tan(mu) times its normal
   (compressive) nodal force and acts upward along the wall: Coulomb friction
-  fully mobilised against the downward slip. The wall normal reaction is
-  recovered as a pressure sigma_n by the wall's boundary mass matrix.
+  fully mobilised against the downward slip. A node whose wall force would
+  pull is released (both dofs free, no friction). The wall normal reaction is
+  recovered as a pressure sigma_n by the wall's lumped boundary mass.
 * outlet (z = z1): u_z = -u1 (0 while filling), u_x free (smooth gate) or, with
   ``[model] outlet = "fixed"``, u_x = 0; the outlet-wall corner moves along the
   wall either way (no penetration wins there).
@@ -55,6 +57,7 @@ from .assembly import PlaneStrainFE
 from .branch import WedgeBranch
 from .mesh import load_mesh
 from .states import WedgeStates
+from .walls import WedgeWalls
 
 # Apex tangent fraction during filling when the case does not set [solver]
 # apex_stiffness: in 2D the cohesionless free surface puts whole patches at the
@@ -77,6 +80,20 @@ APEX_STIFFNESS_2D_DISCHARGE = 1e-4
 # cohesion_2d`` sets it.
 COHESION_2D = 1e-3
 
+# Duvaut-Lions relaxation length (u1_bar) of discharge when the case does not set
+# [solver] viscosity_2d. Rate independent, a cohesionless discharge with psi = 0 has
+# no unique incremental solution once a mechanism forms (Newton chatters at
+# relative residuals of 1e-8 and the increment is cut back to nothing): 21 of the 48
+# default-mesh rows of verification/grid_2d.py stopped, between u1_bar 3.75 and 57.6.
+# With 0.004 every row of the grid that finishes filling discharges to the end, and
+# halving it changes no wall segment force by more than
+# MEASURED_HALF_VISCOSITY_EFFECT of the run's peak wall force (the same grid,
+# ``--half``; 41 of its 55 rows within 1 %, the others all N = 5). Filling has no outlet motion and stays rate
+# independent; viscosity_2d = 0 restores the rate-independent discharge.
+VISCOSITY_2D = 4e-3
+# the largest half-viscosity change measured on the grid (verification/grid_2d.csv,
+# column viscosity_half_effect; tests/test_grid_2d.py keeps this equal to it)
+MEASURED_HALF_VISCOSITY_EFFECT = 0.03035
 
 # below this margin (deg) between wall friction and phi the 2D model warns
 FRICTION_MARGIN = 4.0
@@ -104,7 +121,7 @@ def check_case(case: Case) -> list[str]:
     return []
 
 
-class WedgeFE(WedgeBranch, WedgeStates, PlaneStrainFE):
+class WedgeFE(WedgeWalls, WedgeBranch, WedgeStates, PlaneStrainFE):
     """The 2D model for one Case; answers the Newton driver like the 1D model."""
 
     def __init__(self, case: Case, h: float | None = None, half: bool = True):
@@ -113,6 +130,7 @@ class WedgeFE(WedgeBranch, WedgeStates, PlaneStrainFE):
         self.cohesion_scales = case.c_bar == 0
         self.cohesion = case.c_bar if case.c_bar > 0 else (
             COHESION_2D if case.cohesion_2d is None else case.cohesion_2d)
+        self.viscosity = VISCOSITY_2D if case.viscosity_2d is None else case.viscosity_2d
         # a given apex stiffness holds throughout; else APEX_STIFFNESS_2D while
         # filling and APEX_STIFFNESS_2D_DISCHARGE after
         self.apex_filling = case.apex_stiffness if given else APEX_STIFFNESS_2D
@@ -185,9 +203,10 @@ class WedgeFE(WedgeBranch, WedgeStates, PlaneStrainFE):
             r_T += ids
             c_T += [free.size + k] * 2
             v_T += list(t)
-        self.T = sp.csr_matrix((v_T, (r_T, c_T)), shape=(N, nred))
+        self._T_bilateral = sp.csr_matrix((v_T, (r_T, c_T)), shape=(N, nred))
         # the equations: the free dofs' rows, and each wall node's balance along its
         # tangent (friction is folded into R by evaluate), so P = T^T
+        self.T = self._T_bilateral
         self.P = self.T.T.tocsr()
         # wall tangents and outward normals as (N, n_wall) columns
         nw = len(wall_nodes)
@@ -196,7 +215,9 @@ class WedgeFE(WedgeBranch, WedgeStates, PlaneStrainFE):
         t_vals = np.ravel([t for (_, t) in cols_T]) if nw else np.zeros(0)
         n_vals = np.ravel([n for _, _, n in wall_nodes]) if nw else np.zeros(0)
         self.Tw = sp.csr_matrix((t_vals, (rows, cols)), shape=(N, nw))
-        self.Nw = sp.csr_matrix((n_vals, (rows, cols)), shape=(N, nw))
+        self.Nw = sp.csr_matrix((n_vals, (rows, cols)), shape=(N, nw)).tocsc()
+        # unilateral contact: wall nodes released from the wall (none to start with)
+        self.released = np.zeros(nw, dtype=bool)
 
     def _wall_mass(self):
         """Boundary mass of the wall, to turn nodal normal reactions into pressure."""
@@ -227,8 +248,9 @@ class WedgeFE(WedgeBranch, WedgeStates, PlaneStrainFE):
         self._keep = np.flatnonzero(self._wall_pairs[:, 0] >= 0)
         kept = self._wall_pairs[self._keep]
         self._keep_normals = np.array([normal[(i, j)] for i, j in kept]).reshape(-1, 2)
-        M = self._wall_M[self._keep][:, self._keep].tocsc()
-        self._wall_lu = spla.splu(M) if len(self._keep) else None
+        # row sums of the P2 wall mass: (1/6, 4/6, 1/6) of each edge's length, Simpson's
+        # weights, all positive
+        self._wall_lumped = np.asarray(self._wall_M.sum(axis=1)).ravel()[self._keep]
 
     # -- the driver's questions ---------------------------------------------
     @property
@@ -279,17 +301,36 @@ class WedgeFE(WedgeBranch, WedgeStates, PlaneStrainFE):
         return {"eps_p": trial["eps_p"], "region": trial["region"], "u1": u1}
 
     def summary_fields(self):
-        """Model settings for summary.json: the regularising cohesion it used."""
-        return {"cohesion_bar_used": self.cohesion}
+        """Model settings for summary.json: the regularisations it used.
+
+        ``regularisation`` states the discharge viscosity, where it came from and
+        its measured effect: this run's own when ``fem-hopper run
+        --check-regularisation`` measured it (the caller adds it), else the
+        largest found on the shipped grid, named as such.
+        """
+        given = self.case.viscosity_2d is not None
+        reg = {"viscosity_2d": self.viscosity,
+               "viscosity_2d_source": "case [solver]" if given else "model default",
+               "rate_independent": self.viscosity == 0 or not self.case.plasticity,
+               "applies_to": "discharge only (filling has no outlet motion)"}
+        if self.viscosity > 0 and self.case.plasticity:
+            reg["half_value_effect_on_grid"] = {
+                "segment_change_over_peak_wall_force": MEASURED_HALF_VISCOSITY_EFFECT,
+                "criterion": 0.01,
+                "rows_within_criterion": "41 of 55 (the others N = 5)",
+                "measured_by": "verification/grid_2d.py --half (verification/grid_2d.csv)",
+                "note": "the grid's largest, not this run's: fem-hopper run "
+                        "--check-regularisation measures this run's"}
+        return {"cohesion_bar_used": self.cohesion, "regularisation": reg}
 
     def failure_hint(self):
         """Advice appended to a failed run's message, or ""."""
         c = self.case
-        if c.psi == 0 and c.plasticity and c.viscosity_2d == 0:
-            # measured: viscosity_2d = 0.004 completes the compare runs that stop
-            return (" (2D with psi = 0 stalls on fine meshes and late in discharge; "
-                    "[solver] viscosity_2d = 0.004 lets it run: README, \"2D on fine "
-                    "meshes with psi = 0\")")
+        if c.psi == 0 and c.plasticity and self.viscosity == 0:
+            # measured: the default viscosity completes the grid's rows that stop
+            return (" (2D with psi = 0 and viscosity_2d = 0 has no unique discharge "
+                    f"increment once a mechanism forms; the default {VISCOSITY_2D:g} "
+                    "lets it run: README, \"2D on fine meshes with psi = 0\")")
         return ""
 
     def material_at(self, load):
@@ -323,7 +364,8 @@ class WedgeFE(WedgeBranch, WedgeStates, PlaneStrainFE):
     def material_for(self, u, state, load):
         """material_at(load), with the Duvaut-Lions ratio of the increment.
 
-        With ``[solver] viscosity_2d`` eta > 0 the outlet displacement is the
+        With the viscosity eta > 0 (``[solver] viscosity_2d``, default
+        VISCOSITY_2D) the outlet displacement is the
         pseudo-time: q = eta/(u1 - u1_old), u1 read from u's outlet dofs and
         u1_old from the converged state (``state["u1"]``, set by the driver).
         Filling (no outlet motion) stays rate independent. Why: with psi = 0 on
@@ -333,7 +375,7 @@ class WedgeFE(WedgeBranch, WedgeStates, PlaneStrainFE):
         as eta -> 0 (measured in the README).
         """
         mat = self.material_at(load)
-        eta = self.case.viscosity_2d
+        eta = self.viscosity
         if eta <= 0 or not self.case.plasticity:
             return mat
         du = self.outlet_u1(u) - state.get("u1", 0.0)
@@ -343,20 +385,6 @@ class WedgeFE(WedgeBranch, WedgeStates, PlaneStrainFE):
         """u1 of a displacement field, from its prescribed outlet dofs."""
         c = self.coef
         return float(c @ u[self.prescribed_dofs] / (c @ c))
-
-    def friction(self, u_t):
-        """g and dg/du_t: the mobilised fraction of tan(mu) against the slip u_t (< 0 down).
-
-        "full": g = 1 (fully mobilised against downward slip, the slice theory's
-        assumption). "regularised": g = tanh(-u_t/delta), a stick-slip Coulomb
-        law that sticks where the material does not slide and reverses with the
-        slip; delta = ``[model] slip_scale`` in w_bar units.
-        """
-        if self.case.wall_law == "full":
-            return np.ones_like(u_t), np.zeros_like(u_t)
-        d = self.case.slip_scale
-        g = np.tanh(-u_t / d)
-        return g, -(1 - g * g) / d
 
     def evaluate(self, u, state, load):
         """R and K with the wall friction folded into the wall nodes' tangential rows.
@@ -369,50 +397,9 @@ class WedgeFE(WedgeBranch, WedgeStates, PlaneStrainFE):
         g, dg = self.friction(self.Tw.T @ u)
         rn = self.Nw.T @ R
         R = R + self.Tw @ (self.tan_mu * g * rn)
-        if self.case.wall_law == "full":
-            return R, self._fold_rows(K, g), trial
-        return R, self._fold_sparse(K, g, rn, dg), trial
-
-    def _fold_sparse(self, K, g, rn, dg):
-        """K + Tw diag(tan mu g) Nw^T K + Tw diag(tan mu rn dg) Tw^T (any wall law)."""
-        K = K + self.Tw @ sp.diags(self.tan_mu * g) @ (self.Nw.T @ K) \
-            + self.Tw @ sp.diags(self.tan_mu * rn * dg) @ self.Tw.T
-        return K.tocsr()
-
-    def _fold_rows(self, K, g):
-        """The same fold for the full law (dg = 0), in place on K's own pattern.
-
-        A wall node's x and z rows have the same columns (the vector element
-        couples both components to the same dofs), so Nw^T K is a combination of
-        two aligned rows and adding it back along the tangent keeps K's pattern:
-        no sparse products, which cost as much as the return map at 2k triangles.
-        K comes from ``evaluate`` on the assembly's CSR pattern, whose slots
-        ``_fold_indices`` located once.
-        """
-        px, pz, node, tx, tz, nx, nz = self._rows
-        d = K.data
-        w = self.tan_mu * g[node] * (nx[node] * d[px] + nz[node] * d[pz])
-        d[px] += tx[node] * w
-        d[pz] += tz[node] * w
-        return K
-
-    def _fold_indices(self):
-        """Slots of the wall nodes' x and z rows in the CSR pattern, and their geometry."""
-        ptr, idx = self._csr.indptr, self._csr.indices
-        px, pz, node = [np.zeros(0, int)], [np.zeros(0, int)], [np.zeros(0, int)]
-        for j, (ix, iz) in enumerate(self.wall_nodes):
-            a = np.arange(ptr[ix], ptr[ix + 1])
-            b = np.arange(ptr[iz], ptr[iz + 1])
-            if not np.array_equal(idx[a], idx[b]):
-                raise RuntimeError("the x and z rows of a wall node differ in pattern")
-            px.append(a)
-            pz.append(b)
-            node.append(np.full(a.size, j))
-        tw = np.asarray(self.Tw.sum(axis=1)).ravel()   # each dof row holds one entry
-        wn = self.wall_nodes.reshape(-1, 2)
-        normals = self.wall_normals.reshape(-1, 2)
-        return (np.concatenate(px), np.concatenate(pz), np.concatenate(node),
-                tw[wn[:, 0]], tw[wn[:, 1]], normals[:, 0], normals[:, 1])
+        K = self._fold_rows(K, g) if self.case.wall_law == "full" else \
+            self._fold_sparse(K, g, rn, dg)
+        return R, K, trial
 
     def equations(self, R):
         return self.P @ R
@@ -434,19 +421,3 @@ class WedgeFE(WedgeBranch, WedgeStates, PlaneStrainFE):
                        options={"SymmetricMode": True})
         dw += self.T @ lu.solve(rhs)
         return dw
-
-    # -- wall values ---------------------------------------------------------
-    def wall_pressure(self, R):
-        """sigma_n (compression positive) at the wall's P2 points, from the reactions.
-
-        The wall's nodal force on the material is -R (R = internal - external);
-        its normal component against the outward normal is the nodal pressure
-        force, spread back into a pressure by the boundary mass matrix. The
-        corner node carries the outlet reaction too and is left to the solve.
-        """
-        ix, iz = self._wall_pairs[self._keep].T
-        n = self._keep_normals
-        p = np.full(len(self._wall_scalar), np.nan)
-        if self._wall_lu is not None:
-            p[self._keep] = self._wall_lu.solve(-(R[ix] * n[:, 0] + R[iz] * n[:, 1]))
-        return p

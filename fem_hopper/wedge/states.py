@@ -48,7 +48,8 @@ class WedgeStates:
         eta, xi = interfaces(z[away], zone[away])
         pairs = self._wall_pairs[order]
         uz = np.where(pairs[:, 1] >= 0, u[np.maximum(pairs[:, 1], 0)], -inc.u1_bar)
-        fields = self._fields(u, nodal, p_wall)
+        fields = self._fields(u, nodal)
+        fields["wall"] = self._wall_line(p_wall, self._mobilised(u, np.arange(p_wall.size)))
         ne, nq = self.dx.shape
         reg = trial["region"].reshape(ne, nq)
         passive = (sig[:, XX, XX] >= sig[:, ZZ, ZZ]).reshape(ne, nq)
@@ -68,7 +69,7 @@ class WedgeStates:
                      xi_bar=xi, iterations=inc.iterations, residual=inc.residual,
                      plastic_strain=ep, residuals=inc.residuals, sigma_n_bar=p_wall[order],
                      fields=fields, corner_z_bar=CORNER_Z_BAR, wall_p2=True,
-                     plastic_fraction=plastic,
+                     plastic_fraction=plastic, contact_settled=inc.contact_settled,
                      wall_mobilised=self._mobilised(u, order))
 
     def _mobilised(self, u, order):
@@ -107,7 +108,23 @@ class WedgeStates:
             self._near = tree.query(self.wall_xz.T)[1]
         return self._near[order]
 
-    def _fields(self, u, nodal, p_wall):
+    def _wall_line(self, p_wall, mobilised):
+        """The wall as its own quadratic polyline (VTK line3, every wall P2 point):
+        sigma_n_bar and the friction traction tau_w_bar = tan(mu) g sigma_n_bar (both
+        compression positive, NaN at the outlet corner, whose pressure the recovery
+        leaves out), so that ParaView plots the wall values without NaN padding."""
+        wall = self.mesh.boundaries["wall"]
+        nv = self.mesh.p.shape[1]
+        ends = self.mesh.facets[:, wall]
+        dofs = np.vstack([ends, nv + wall])   # line3: end, end, middle
+        cells = np.searchsorted(self._wall_scalar, dofs).T
+        xz = self.wall_xz
+        return {"points": np.c_[xz[0], np.zeros(xz.shape[1]), xz[1]],
+                "cells": [("line3", cells)],
+                "point_data": {"sigma_n_bar": p_wall, "tau_w_bar": mobilised * p_wall,
+                               "z_bar": xz[1]}}
+
+    def _fields(self, u, nodal):
         """Point fields for the VTU on the P2 mesh itself: every vertex and mid-side
         node, quadratic triangles (VTK type 22), normalised units.
 
@@ -120,8 +137,6 @@ class WedgeStates:
         xz = np.hstack([self.mesh.p, 0.5 * (self.mesh.p[:, self.mesh.facets[0]]
                                             + self.mesh.p[:, self.mesh.facets[1]])])
         n = xz.shape[1]
-        sn = np.full(n, np.nan)
-        sn[self._wall_scalar] = p_wall
         ux, uz = u[0::2], u[1::2]
         sxx, syy, szz, sxz, ep = nodal.T
         tensor = np.zeros((n, 9))
@@ -133,7 +148,6 @@ class WedgeStates:
         axis = np.isclose(self.mesh.p[0], 0.0)
         order = np.flatnonzero(axis)[np.argsort(self.mesh.p[1, axis])]
         return {"points": points, "cells": [("triangle6", tri6)],
-                "sigma_n_wall_bar": sn,
                 "point_data": {"displacement": np.c_[ux, np.zeros(n), uz],
                                "stress": tensor, "sigma_1": principal[:, 0],
                                "sigma_2": principal[:, 1], "sigma_3": principal[:, 2],

@@ -1,0 +1,85 @@
+"""How much the 2D discharge viscosity moves the wall loads of one run.
+
+The 2D model regularises discharge with a Duvaut-Lions viscosity (default
+``fem_hopper.wedge.model.VISCOSITY_2D``). Its effect on what a run reports is
+measured the way issue 15 asks: the same case run again with half of it, and the
+largest change of a wall segment's normal force (``wall_forces``, 10 segments,
+``N_bar`` compression positive, per gamma z1^2) over the states both runs
+reached, against the peak wall force (the largest total normal force on the
+wall over the run): the criterion is 1 % of it. Beside it, the same change over
+the largest single segment force (stricter, 3-10x) and the change of the total.
+
+Example
+-------
+>>> import numpy as np
+>>> from fem_hopper.regularisation import force_change
+>>> a = {1.0: np.array([1.0, 2.0]), 2.0: np.array([1.5, 4.0])}
+>>> b = {1.0: np.array([1.0, 2.01]), 2.0: np.array([1.5, 4.02]), 3.0: np.ones(2)}
+>>> {k: round(v, 6) if isinstance(v, float) else v for k, v in force_change(a, b).items()}
+{'segment_change_over_peak_wall_force': 0.003636, 'segment_change_over_peak_segment_force': 0.005, 'total_change_over_peak_wall_force': 0.003636, 'at_u1_bar': 2.0, 'segment': 2, 'states_compared': 2}
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from .case import Case, with_overrides
+from .errors import SolverError
+from .run import run
+from .wall_forces import wall_forces
+
+# the criterion of issue 15: the half-viscosity run's segment forces within this
+# fraction of the peak wall force (the run's largest total normal wall force)
+CRITERION = 0.01
+
+
+def segment_normal_forces(case: Case, state) -> np.ndarray:
+    """N_bar of the 10 wall segments of one State (compression positive)."""
+    return np.asarray(wall_forces(case, state)[2])
+
+
+def force_change(forces: dict, other: dict) -> dict:
+    """Largest change of a segment force between two runs, over the peak of the first.
+
+    ``forces`` and ``other`` map u1_bar (rounded alike) to the segment N_bar
+    arrays; only the u1_bar both hold are compared (cut-backs add states of their
+    own). Segments are numbered from 1 at the outlet.
+    """
+    common = sorted(set(forces) & set(other))
+    if not common:
+        raise ValueError("the two runs share no state")
+    peak = max(float(np.abs(forces[k]).max()) for k in common)
+    peak_total = max(abs(float(forces[k].sum())) for k in common)
+    diff, at = max((float(np.abs(forces[k] - other[k]).max()), k) for k in common)
+    total = max(abs(float(forces[k].sum() - other[k].sum())) for k in common)
+    segment = int(np.argmax(np.abs(forces[at] - other[at]))) + 1
+    return {"segment_change_over_peak_wall_force": diff / peak_total,
+            "segment_change_over_peak_segment_force": diff / peak,
+            "total_change_over_peak_wall_force": total / peak_total,
+            "at_u1_bar": at, "segment": segment, "states_compared": len(common)}
+
+
+def half_viscosity_effect(case: Case, model, forces: dict,
+                          progress: Callable | None = None) -> dict:
+    """Run ``case`` again with half of ``model.viscosity`` and compare its wall loads.
+
+    ``forces`` are the first run's segment forces by u1_bar (rounded to 9
+    digits), ``progress`` is called with each State of the second run. Returns the
+    half viscosity, :func:`force_change`'s fields and ``below_criterion``, or the
+    reason the second run stopped.
+    """
+    half = 0.5 * model.viscosity
+    other_case = with_overrides(case, viscosity_2d=half)
+    other = {}
+    try:
+        for state, _, _ in run(other_case):
+            other[round(state.u1_bar, 9)] = segment_normal_forces(other_case, state)
+            if progress is not None:
+                progress(state)
+    except SolverError as exc:
+        return {"half_viscosity_2d": half, "half_run_failed": f"{exc.where}: {exc}"}
+    change = force_change(forces, other)
+    return {"half_viscosity_2d": half, **change, "criterion": CRITERION,
+            "below_criterion": change["segment_change_over_peak_wall_force"] < CRITERION}

@@ -1,0 +1,206 @@
+"""One run of one case written into one folder: what ``fem-hopper run`` does.
+
+:func:`run_to_folder` runs the case's model, streams every converged increment
+into the folder's files (:class:`fem_hopper.output.RunWriter`: history.csv,
+wall_forces.csv, profiles.csv, ``fields/*.vtu``, fields.pvd), writes summary.json
+and the PNG plots, and on a failure or Ctrl-C keeps what it finished and writes
+the last converged state too. ``fem-hopper run`` and ``fem-hopper compare``
+(one folder per model) both go through here, so a compare's per-model folders
+hold what a run of that model would. Normalised units, compression positive.
+
+Example
+-------
+>>> import tempfile
+>>> from fem_hopper.case import case_from_dict
+>>> from fem_hopper.session import run_to_folder
+>>> case = case_from_dict({
+...     "hopper": {"theta_w": 30.0, "wall_friction": 30.0, "z1": 1.0, "z2": 5.0},
+...     "material": {"E": 1.0, "nu": 1/3, "phi": 30.0, "psi": 0.0, "c": 0.0, "gamma": 1.0},
+...     "discharge": {"u1_bar_max": 1.0, "steps": 2, "record": [1.0]},
+...     "model": {"kind": "1d", "elements": 20}})
+>>> with tempfile.TemporaryDirectory() as out:
+...     outcome = run_to_folder(case, out, plots=False)
+...     (outcome.status, outcome.summary["model"], len(outcome.writer.history))
+('completed', '1d', 7)
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import pickle
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .case import Case
+from .errors import SolverError
+from .fe_key_results import FEKeyResults
+from .output import RunWriter
+from .plots import write_plots
+from .regularisation import half_viscosity_effect, segment_normal_forces
+from .run import key_results, model_for, run
+from .theory.model import state_of
+from .theory.slice_theory import SliceTheory
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """How a run ended: status "completed" | "failed" | "interrupted", the reason
+    and where, the exit code (0, 1, 130), summary.json as a dict, the writer (its
+    ``history`` and ``recorded``), the model's advice on a failure, and the model."""
+
+    status: str
+    reason: str
+    where: str
+    code: int
+    summary: dict
+    writer: RunWriter
+    hint: str
+    model: object
+
+
+def run_to_folder(case: Case, out, model=None, on_state: Callable | None = None,
+                  check_regularisation: bool = False, plots: bool = True,
+                  on_check: Callable | None = None, resume: dict | None = None) -> Outcome:
+    """Run ``case`` (its ``kind``) into the existing empty folder ``out``.
+
+    ``on_state(state)`` is called after each converged increment is written
+    (progress). With ``check_regularisation`` a completed 2D run with a discharge
+    viscosity is run again with half of it
+    (:func:`fem_hopper.regularisation.half_viscosity_effect`; ``on_check(state)``
+    sees its increments) and summary.json's ``regularisation`` gets the
+    measured ``half_value_effect``. Ctrl-C stops the run as "interrupted".
+
+    An FE run keeps ``CHECKPOINT`` in ``out`` after each converged increment
+    and removes it when it completes; :func:`load_checkpoint` reads it, and
+    ``resume`` (what it returned) continues the stopped run in the same folder,
+    with the same results as an uninterrupted run.
+    """
+    out = Path(out)
+    kind = case.kind
+    model = model_for(case) if model is None and kind != "theory" else model
+    if resume is None:
+        writer = RunWriter(out, case, kind)
+        switches, forces = [], {}
+        fe_results = FEKeyResults(case) if kind == "1d" else None
+    else:
+        writer = RunWriter(out, case, kind, resume=resume["writer"])
+        switches, forces, fe_results = resume["switches"], resume["forces"], resume["fe_results"]
+    # switches: increments reached by a branch switch past a bifurcation (2D);
+    # forces: u1_bar -> segment N_bar, for the regularisation check
+    unsettled = list(resume.get("unsettled", [])) if resume else []
+    status, reason, where, code, stopped_on = "completed", "", "", 0, ""
+    check = check_regularisation and kind == "2d" and model.viscosity > 0
+
+    saved = [len(writer.recorded) if resume else -1]   # recorded States on disk
+
+    def save(position):
+        _save_checkpoint(out, {"case": case, "check_regularisation": check_regularisation,
+                               "driver": position, "writer": writer.snapshot(),
+                               "switches": switches, "forces": forces,
+                               "unsettled": unsettled,
+                               "fe_results": fe_results}, saved)
+
+    try:
+        for state, recorded, cuts in run(case, model, resume=resume and resume["driver"],
+                                         checkpoint=None if kind == "theory" else save):
+            writer.add(state, recorded, cuts)
+            if fe_results is not None:
+                fe_results.add(state)
+            if check:
+                forces[round(state.u1_bar, 9)] = segment_normal_forces(case, state)
+            if math.isfinite(state.branch_eigenvalue):
+                switches.append({"u1_bar": state.u1_bar, "eigenvalue": state.branch_eigenvalue})
+            if not state.contact_settled:
+                unsettled.append(state.u1_bar)
+            if on_state is not None:
+                on_state(state)
+    except SolverError as exc:
+        status, reason, where, code, stopped_on = "failed", str(exc), exc.where, 1, exc.kind
+    except KeyboardInterrupt:
+        status, reason, code = "interrupted", "interrupted by the user (Ctrl-C)", 130
+        where = f"step {writer.last.step}" if writer.last else "the start"
+    extra = {"stopped_on": stopped_on} if stopped_on else {}
+    if status != "completed" and writer.record_last():
+        extra["last_converged_recorded"] = True
+    if kind == "2d":
+        extra.update(model.summary_fields(), branch_switches=switches,
+                     contact=_contact_summary(writer, unsettled))
+        if check and status == "completed":
+            effect = half_viscosity_effect(case, model, forces, on_check)
+            extra["regularisation"] = dict(extra["regularisation"], half_value_effect=effect)
+    results = key_results(case, fe_results) if status == "completed" else {}
+    summary = writer.finish(status, reason, where, results, extra or None)
+    if plots:
+        write_plots(out, case, kind, writer.recorded, writer.history,
+                    _theory_reference(case, writer) if status == "completed" else None)
+    hint = model.failure_hint() if status == "failed" and model is not None else ""
+    if status == "completed":
+        for name in (CHECKPOINT, RECORDED):
+            (out / name).unlink(missing_ok=True)
+    return Outcome(status, reason, where, code, summary, writer, hint, model)
+
+
+# the driver's position and the writer's, after the last converged increment; the
+# recorded States go in their own file, written again only when one is added
+CHECKPOINT = "checkpoint.pkl"
+RECORDED = "checkpoint_recorded.pkl"
+
+
+def _save_checkpoint(out, data, saved):
+    """Write the checkpoint atomically (a Ctrl-C mid-write leaves the last one);
+    the recorded States only when ``saved[0]``, the count on disk, is behind."""
+    writer = dict(data["writer"])
+    recorded = writer.pop("recorded")
+    writer["recorded_count"] = len(recorded)
+    if saved[0] != len(recorded):
+        _atomic_pickle(out / RECORDED, recorded)
+        saved[0] = len(recorded)
+    _atomic_pickle(out / CHECKPOINT, dict(data, writer=writer))
+
+
+def _atomic_pickle(path, obj):
+    tmp = path.with_suffix(".tmp")
+    with open(tmp, "wb") as f:
+        pickle.dump(obj, f, protocol=pickle.HIGHEST_PROTOCOL)
+    os.replace(tmp, path)
+
+
+def load_checkpoint(out) -> dict:
+    """The checkpoint of a stopped run in ``out`` (its case under "case"), for
+    ``run_to_folder(..., resume=...)``. Raises FileNotFoundError without one.
+
+    The files are pickles written by this package into the run's own folder:
+    resume only runs you made (a pickle can run code when loaded).
+    """
+    out = Path(out)
+    with open(out / CHECKPOINT, "rb") as f:
+        data = pickle.load(f)
+    with open(out / RECORDED, "rb") as f:
+        recorded = pickle.load(f)
+    data["writer"]["recorded"] = recorded[:data["writer"].pop("recorded_count")]
+    return data
+
+
+def _contact_summary(writer, unsettled):
+    """summary.json's ``contact``: the 2D wall's unilateral contact, how many
+    increments were accepted with its active set unsettled (a released node's
+    re-solve failed, so the node stayed on the wall and may pull a little) and at
+    which u1_bar, and the lowest wall pressure of the recorded states."""
+    lows = [float(np.nanmin(s.sigma_n_bar)) for s, _ in writer.recorded
+            if s.sigma_n_bar is not None and np.isfinite(s.sigma_n_bar).any()]
+    return {"law": "unilateral (Signorini), released nodes free of the wall",
+            "unsettled_increments": len(unsettled), "unsettled_at_u1_bar": unsettled[:20],
+            "sigma_n_min_bar_recorded": min(lows) if lows else None}
+
+
+def _theory_reference(case, writer):
+    """The slice theory's States at the recorded FE states, or None (theory run or
+    a case outside the theory's assumptions)."""
+    if case.kind == "theory" or not case.theory_validity()[0]:
+        return None
+    th = SliceTheory.from_case(case)
+    return [state_of(th, th.snapshot(s.u1_bar), s.step) for s, _ in writer.recorded]

@@ -1,0 +1,88 @@
+"""fem-hopper run --resume DIR: a stopped run continued equals an uninterrupted one.
+
+The runs are stopped by a KeyboardInterrupt raised from the progress callback
+(what Ctrl-C does between two increments), then resumed through the command
+line. Every CSV and the PVD must be byte-identical to the uninterrupted run's,
+and every VTU array equal to the last bit: the checkpoint holds the driver's
+whole position, so the resumed arithmetic is the same arithmetic.
+"""
+
+import filecmp
+import json
+
+import numpy as np
+import pytest
+from conftest import cli
+
+from fem_hopper.case import load_case
+from fem_hopper.session import CHECKPOINT, load_checkpoint, run_to_folder
+
+FILES = ("history.csv", "profiles.csv", "wall_forces.csv", "axis.csv", "fields.pvd")
+
+
+def _stop_at(step):
+    def stop(state):
+        if state.step == step:
+            raise KeyboardInterrupt
+    return stop
+
+
+def _same_runs(a, b):
+    for name in FILES:
+        if (a / name).exists():
+            assert filecmp.cmp(a / name, b / name, shallow=False), name
+    assert sorted(p.name for p in a.rglob("*")) == sorted(p.name for p in b.rglob("*"))
+    import pyvista as pv
+    for f in sorted((a / "fields").glob("*.vtu")):
+        ga, gb = pv.read(f), pv.read(b / "fields" / f.name)
+        for k in ga.point_data:
+            assert np.array_equal(np.asarray(ga.point_data[k]), np.asarray(gb.point_data[k]),
+                                  equal_nan=True), (f.name, k)
+    sa, sb = (json.loads((p / "summary.json").read_text()) for p in (a, b))
+    assert {k: v for k, v in sa.items() if not k.startswith("elapsed")} == \
+        {k: v for k, v in sb.items() if not k.startswith("elapsed")}
+
+
+@pytest.mark.parametrize("kind, stop, overrides", [
+    ("1d", 9, {"model": {"elements": 40}}),
+    # 15/10/40, N = 5: increment 25 is the first half of a cut-back, so the run
+    # resumes in the middle of a target (done = 0.5, ds = 0.5)
+    ("2d", 26, {"hopper": {"theta_w": 15.0, "wall_friction": 10.0},
+                "material": {"phi": 40.0}}),
+])
+def test_a_resumed_run_equals_an_uninterrupted_one(case_file, tmp_path, kind, stop,
+                                                   overrides):
+    u1_max = 30.0 if kind == "2d" else 2.0
+    path = case_file(discharge={"u1_bar_max": u1_max, "steps": 30 if kind == "2d" else 8,
+                                "record": [u1_max / 2, u1_max]},
+                     model=dict(overrides.get("model", {}), kind=kind),
+                     **{k: v for k, v in overrides.items() if k != "model"})
+    case = load_case(path)
+    a, b = tmp_path / "a", tmp_path / "b"
+    a.mkdir()
+    b.mkdir()
+    assert run_to_folder(case, a).status == "completed"
+    assert not (a / CHECKPOINT).exists()          # a completed run keeps none
+    o = run_to_folder(case, b, on_state=_stop_at(stop))
+    assert o.status == "interrupted"
+    position = load_checkpoint(b)["driver"]
+    assert position["step"] == stop - 1           # the increment the stop cut short
+    if kind == "2d":
+        assert position["done"] == 0.5            # inside a halved target
+    r = cli("run", "--resume", b, "--quiet")
+    assert r.returncode == 0, r.stderr
+    assert not (b / CHECKPOINT).exists()
+    _same_runs(a, b)
+
+
+def test_resume_refuses_what_it_cannot_continue(case_file, tmp_path):
+    out = tmp_path / "done"
+    case = case_file(discharge={"u1_bar_max": 1.0, "steps": 2}, model={"elements": 20})
+    assert cli("run", case, "--out", out, "--quiet").returncode == 0
+    r = cli("run", "--resume", out)
+    assert r.returncode == 2 and "no checkpoint.pkl there" in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
+    r = cli("run", case, "--resume", out)
+    assert r.returncode == 2 and "give no CASE" in r.stderr
+    r = cli("run", case)
+    assert r.returncode == 2 and "--out" in r.stderr

@@ -1,0 +1,239 @@
+"""Does the 2D wedge run to the end with default settings? The robustness grid.
+
+Every row is a 2D case with **no [solver] keys** (what a user runs), filled and
+then discharged to ``u1_bar_max = 60`` in 60 increments. The grid:
+
+* all 48 material rows on the default mesh (``fem-hopper mesh``'s h):
+  theta_w 15 and 30; wall (mu 10 full, mu 20 full, mu = phi regularised);
+  phi 30 and 40; N 5 and 15; psi 0 and 10;
+* a half fraction of them (8 rows, every level of every factor present) on the
+  h/2 and h/4 meshes (up to 8064 triangles) and on a gmsh mesh
+  (``meshes/make_wedge_gmsh.py``; needs gmsh).
+
+For each row: whether it completed, the u1_bar reached, increments, cut-backs,
+Newton iterations and seconds, and with ``--half`` the same run with half the
+default regularisation and the largest change of a wall segment force against
+the largest segment force of the run (the 1 % criterion of issue 15).
+
+    python verification/grid_2d.py --out grid.csv            # default mesh rows
+    python verification/grid_2d.py --meshes all --half --jobs 2 --out grid.csv
+    python verification/grid_2d.py --table grid.csv           # the README's table
+
+The shipped ``verification/grid_2d.csv`` ran ``--meshes h,h/2 --half`` and
+``--meshes h/4,gmsh`` (without the half-viscosity runs, which double the fine
+meshes' hour) and joined the two.
+
+Compression positive; wall forces normalised by gamma z1^2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import itertools
+import sys
+import tempfile
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+from fem_hopper.case import case_from_dict
+from fem_hopper.errors import SolverError
+from fem_hopper.regularisation import force_change, segment_normal_forces
+from fem_hopper.run import check_case, model_for, run
+
+WALLS = (("10 full", 10.0, "full"), ("20 full", 20.0, "full"), ("phi reg", None, "regularised"))
+FACTORS = {"theta_w": (15.0, 30.0), "wall": WALLS, "phi": (30.0, 40.0), "N": (5, 15),
+           "psi": (0.0, 10.0)}
+U1_BAR_MAX, STEPS = 60.0, 60
+COLUMNS = ("mesh", "theta_w", "mu", "wall_law", "phi", "N", "psi", "triangles", "completed",
+           "u1_bar_reached", "increments", "cutbacks", "iterations", "seconds", "sigma_n_min_bar", "stopped",
+           "half_segment_over_peak_wall_force", "half_segment_over_peak_segment_force",
+           "half_total_over_peak_wall_force")
+
+
+_HALF = {"segment_change_over_peak_wall_force": "half_segment_over_peak_wall_force",
+         "segment_change_over_peak_segment_force": "half_segment_over_peak_segment_force",
+         "total_change_over_peak_wall_force": "half_total_over_peak_wall_force"}
+
+
+def material_rows():
+    """The 48 rows of the full factorial, as dicts."""
+    return [dict(zip(FACTORS, v)) for v in itertools.product(*FACTORS.values())]
+
+
+def half_fraction(rows):
+    """8 of the 48: a 2^(5-2)-like fraction, every level of every factor present."""
+    keep = []
+    for r in rows:
+        a = FACTORS["theta_w"].index(r["theta_w"])
+        b = FACTORS["phi"].index(r["phi"])
+        c = FACTORS["N"].index(r["N"])
+        d = FACTORS["psi"].index(r["psi"])
+        w = FACTORS["wall"].index(r["wall"])
+        # psi = theta_w xor phi xor N; the wall level cycles with (theta_w, phi)
+        if d == (a ^ b ^ c) and w == (a + 2 * b + c) % 3:
+            keep.append(r)
+    return keep
+
+
+def case_dict(row, solver=None):
+    _, mu, law = row["wall"]
+    mu = row["phi"] if mu is None else mu
+    d = {"hopper": {"theta_w": row["theta_w"], "wall_friction": mu, "z1": 1.0,
+                    "z2": float(row["N"])},
+         "material": {"E": 1.0, "nu": 1 / 3, "phi": row["phi"], "psi": row["psi"], "c": 0.0,
+                      "gamma": 1.0},
+         "discharge": {"u1_bar_max": U1_BAR_MAX, "steps": STEPS,
+                       "record": [U1_BAR_MAX / 4, U1_BAR_MAX / 2, U1_BAR_MAX]},
+         "model": {"kind": "2d", "wall_law": law}}
+    if solver:
+        d["solver"] = solver
+    return d
+
+
+def _gmsh_mesh(row, folder):
+    """A gmsh mesh of the row's hopper (about 2k triangles), or None without gmsh."""
+    try:
+        sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "meshes"))
+        import make_wedge_gmsh
+    except ImportError:
+        return None
+    path = Path(folder) / f"gmsh_t{row['theta_w']:g}_N{row['N']}.msh"
+    if not path.exists():
+        make_wedge_gmsh.make(row["theta_w"], 1.0, float(row["N"]), (row["N"] - 1) / 48, path)
+    return path
+
+
+def _run(case, h):
+    """(states, seconds, stopped) of one run; stopped is "" when it completed."""
+    model = model_for(case, h=h)
+    t0 = time.perf_counter()
+    states, stopped = [], ""
+    try:
+        for s, _, cuts in run(case, model):
+            states.append((s, cuts))
+    except SolverError as exc:
+        stopped = f"{exc.where}: {exc}"
+    return model, states, time.perf_counter() - t0, stopped
+
+
+def _segments(case, states):
+    """u1_bar -> N_bar of the 10 segments, for every state."""
+    return {round(s.u1_bar, 9): segment_normal_forces(case, s) for s, _ in states}
+
+
+def one_row(job):
+    """Run one grid row; returns its CSV row as a dict."""
+    row, mesh, folder, half, solver = job
+    d = case_dict(row, solver)
+    h = None
+    if mesh == "gmsh":
+        path = _gmsh_mesh(row, folder)
+        if path is None:
+            return None
+        d["model"]["mesh"] = str(path)
+    elif mesh != "h":
+        h = (row["N"] - 1) / 24 / {"h/2": 2, "h/4": 4}[mesh]
+    case = case_from_dict(d)
+    check_case(case)
+    model, states, seconds, stopped = _run(case, h)
+    last = states[-1][0] if states else None
+    out = {"mesh": mesh, "theta_w": row["theta_w"], "mu": case.wall_friction,
+           "wall_law": case.wall_law, "phi": row["phi"], "N": row["N"], "psi": row["psi"],
+           "triangles": model.mesh.t.shape[1], "completed": not stopped,
+           "u1_bar_reached": last.u1_bar if last else 0.0, "increments": len(states),
+           "cutbacks": sum(c for _, c in states),
+           "iterations": sum(s.iterations for s, _ in states), "seconds": round(seconds, 2),
+           "stopped": stopped,
+           # the lowest wall pressure of any state (the wall never pulls: >= -1e-3)
+           "sigma_n_min_bar": min((float(np.nanmin(s.sigma_n_bar)) for s, _ in states),
+                                  default=float("nan"))}
+    if half and not stopped and hasattr(model, "viscosity"):
+        d2 = case_dict(row, {"viscosity_2d": 0.5 * model.viscosity})
+        d2["model"] = d["model"]
+        case2 = case_from_dict(d2)
+        _, states2, _, stopped2 = _run(case2, h)
+        if stopped2:
+            out["stopped"] = "the half-viscosity run: " + stopped2
+        else:
+            change = force_change(_segments(case, states), _segments(case2, states2))
+            for key, column in _HALF.items():
+                out[column] = f"{change[key]:.3e}"
+    return out
+
+
+def read_rows(path):
+    """The rows of a grid CSV as dicts (strings as written)."""
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def summary_table(rows):
+    """The README's table: one line per mesh, from the grid CSV's rows."""
+    def num(r, k):
+        return float(r[k]) if r[k] not in ("", "nan") else float("nan")
+
+    header = ("| mesh | rows | completed | triangles | increments (max) | cut-backs (max) | "
+              "seconds (max) | min sigma_n_bar | half viscosity: segment / peak wall force "
+              "(max) | segment / peak segment (max) | total / peak wall force (max) |")
+    out = [header, "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for mesh in ("h", "h/2", "h/4", "gmsh"):
+        rs = [r for r in rows if r["mesh"] == mesh]
+        if not rs:
+            continue
+        tri = [int(r["triangles"]) for r in rs]
+        done = sum(r["completed"] == "True" for r in rs)
+        half = [[num(r, c) for r in rs if r[c]] for c in _HALF.values()]
+        cells = [f"{100 * max(h):.2f} %" if h else "-" for h in half]
+        out.append(f"| {mesh} | {len(rs)} | {done} | {min(tri)}-{max(tri)} | "
+                   f"{max(int(r['increments']) for r in rs)} | "
+                   f"{max(int(r['cutbacks']) for r in rs)} | "
+                   f"{max(num(r, 'seconds') for r in rs):.0f} | "
+                   f"{min(num(r, 'sigma_n_min_bar') for r in rs):.1e} | " + " | ".join(cells) + " |")
+    return "\n".join(out)
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--out", help="CSV file to write")
+    p.add_argument("--table", metavar="CSV", help="print the README's table of a grid CSV")
+    p.add_argument("--meshes", default="h",
+                   help="h | all (h, h/2, h/4, gmsh) | a comma list of those")
+    p.add_argument("--half", action="store_true", help="also run with half the regularisation")
+    p.add_argument("--jobs", type=int, default=1)
+    p.add_argument("--solver", action="append", default=[], metavar="KEY=VALUE",
+                   help="a [solver] setting for every row (default: none, as users run)")
+    a = p.parse_args(argv)
+    solver = {k: float(v) for k, v in (x.split("=") for x in a.solver)}
+    if a.table:
+        print(summary_table(read_rows(a.table)))
+        return
+    if not a.out:
+        p.error("--out CSV is needed to run the grid")
+    rows = material_rows()
+    jobs = []
+    with tempfile.TemporaryDirectory() as folder:
+        meshes = ["h", "h/2", "h/4", "gmsh"] if a.meshes == "all" else a.meshes.split(",")
+        for mesh in meshes:
+            for r in rows if mesh == "h" else half_fraction(rows):
+                jobs.append((r, mesh, folder, a.half, solver))
+        if "gmsh" in meshes:   # write the gmsh meshes once, before the pool
+            for r in half_fraction(rows):
+                _gmsh_mesh(r, folder)
+        with open(a.out, "w", newline="") as f:
+            w = csv.DictWriter(f, COLUMNS)
+            w.writeheader()
+            with ProcessPoolExecutor(a.jobs) as pool:
+                for out in pool.map(one_row, jobs):
+                    if out is None:
+                        continue
+                    w.writerow(out)
+                    f.flush()
+                    print(" ".join(f"{k}={out.get(k, '')}" for k in COLUMNS), flush=True)
+
+
+if __name__ == "__main__":
+    main()
