@@ -52,9 +52,10 @@ def test_the_readme_table_and_the_quoted_effect_are_the_grid_csv():
     rows = grid_2d.read_rows(GRID_CSV)
     readme = (ROOT / "README.md").read_text()
     assert grid_2d.summary_table(rows) in readme
-    worst = max(float(r["half_segment_over_peak_wall_force"]) for r in rows
-                if r["half_segment_over_peak_wall_force"])
-    assert wedge.MEASURED_HALF_VISCOSITY_EFFECT == pytest.approx(worst, rel=1e-3)
+    half = [float(r["half_segment_over_peak_wall_force"]) for r in rows
+            if r["half_segment_over_peak_wall_force"]]
+    assert wedge.MEASURED_HALF_VISCOSITY_EFFECT == pytest.approx(max(half), rel=1e-3)
+    assert wedge.MEASURED_ROWS_WITHIN_CRITERION == (sum(h < 0.01 for h in half), len(half))
 
 
 @pytest.mark.parametrize("row", [

@@ -26,7 +26,7 @@ from ..run import planned_increments
 from ..session import run_to_folder
 from ..theory.radial import radial_field
 from ..theory.slice_theory import SliceTheory
-from ..wall_forces import wall_forces, wall_totals
+from ..wall_forces import wall_forces
 
 MODELS = ("theory", "1d", "2d")
 # where the radial stress field is compared: above the 2D outlet corner, near the outlet
@@ -65,22 +65,16 @@ def _recorded(case, kind, folder, quiet=True):
     (end of filling first), the failure if any, the branch switches, and the
     largest segment mean wall pressure of every discharge increment (for the
     overpressure factor)."""
-    switches, peaks = [], []
-
     progress = Progress(quiet, planned_increments(case), case.u1_bar_max, label=kind)
-
-    def seen(s):
-        progress(s)
-        if np.isfinite(s.branch_eigenvalue):
-            switches.append(s.u1_bar)
-        if s.u1_bar > 0:
-            peaks.append(wall_totals(case, s)[2])
-
     folder.mkdir(parents=True, exist_ok=True)
     try:
-        o = run_to_folder(with_overrides(case, kind=kind), folder, on_state=seen)
+        o = run_to_folder(with_overrides(case, kind=kind), folder, on_state=progress)
     finally:
         progress.close()
+    # the run's own records: its branch switches (2D) and every increment's largest
+    # segment mean wall pressure (history.csv's sigma_n_segment_max_bar)
+    switches = [b["u1_bar"] for b in o.summary.get("branch_switches", [])]
+    peaks = [r["sigma_n_segment_max_bar"] for r in o.writer.history if r["u1_bar"] > 0]
     out = [s for s, _ in o.writer.recorded]
     if o.summary.get("last_converged_recorded"):
         out = out[:-1]   # written for the user, not one of the case's records

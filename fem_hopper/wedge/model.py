@@ -85,15 +85,16 @@ COHESION_2D = 1e-3
 # no unique incremental solution once a mechanism forms (Newton chatters at
 # relative residuals of 1e-8 and the increment is cut back to nothing): 21 of the 48
 # default-mesh rows of verification/grid_2d.py stopped, between u1_bar 3.75 and 57.6.
-# With 0.004 every row of the grid that finishes filling discharges to the end, and
-# halving it changes no wall segment force by more than
-# MEASURED_HALF_VISCOSITY_EFFECT of the run's peak wall force (the same grid,
-# ``--half``; 41 of its 55 rows within 1 %, the others all N = 5). Filling has no outlet motion and stays rate
-# independent; viscosity_2d = 0 restores the rate-independent discharge.
+# With 0.004 every row of the grid that finishes filling discharges to the end.
+# Filling has no outlet motion and stays rate independent; viscosity_2d = 0
+# restores the rate-independent discharge.
 VISCOSITY_2D = 4e-3
-# the largest half-viscosity change measured on the grid (verification/grid_2d.csv,
-# column viscosity_half_effect; tests/test_grid_2d.py keeps this equal to it)
+# Halving it, on the same grid (``--half``): the largest change of a wall segment
+# force over the run's peak wall force, and how many of the rows with a half run
+# stay within the 1 % criterion (verification/grid_2d.csv, column
+# half_segment_over_peak_wall_force; tests/test_grid_2d.py keeps both equal to it)
 MEASURED_HALF_VISCOSITY_EFFECT = 0.03035
+MEASURED_ROWS_WITHIN_CRITERION = (41, 55)
 
 # below this margin (deg) between wall friction and phi the 2D model warns
 FRICTION_MARGIN = 4.0
@@ -314,10 +315,11 @@ class WedgeFE(WedgeWalls, WedgeBranch, WedgeStates, PlaneStrainFE):
                "rate_independent": self.viscosity == 0 or not self.case.plasticity,
                "applies_to": "discharge only (filling has no outlet motion)"}
         if self.viscosity > 0 and self.case.plasticity:
+            within, rows = MEASURED_ROWS_WITHIN_CRITERION
             reg["half_value_effect_on_grid"] = {
                 "segment_change_over_peak_wall_force": MEASURED_HALF_VISCOSITY_EFFECT,
                 "criterion": 0.01,
-                "rows_within_criterion": "41 of 55 (the others N = 5)",
+                "rows_within_criterion": f"{within} of {rows}",
                 "measured_by": "verification/grid_2d.py --half (verification/grid_2d.csv)",
                 "note": "the grid's largest, not this run's: fem-hopper run "
                         "--check-regularisation measures this run's"}

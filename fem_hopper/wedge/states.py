@@ -49,7 +49,8 @@ class WedgeStates:
         pairs = self._wall_pairs[order]
         uz = np.where(pairs[:, 1] >= 0, u[np.maximum(pairs[:, 1], 0)], -inc.u1_bar)
         fields = self._fields(u, nodal)
-        fields["wall"] = self._wall_line(p_wall, self._mobilised(u, np.arange(p_wall.size)))
+        mobilised = self._mobilised(u)
+        fields["wall"] = self._wall_line(p_wall, mobilised)
         ne, nq = self.dx.shape
         reg = trial["region"].reshape(ne, nq)
         passive = (sig[:, XX, XX] >= sig[:, ZZ, ZZ]).reshape(ne, nq)
@@ -70,17 +71,17 @@ class WedgeStates:
                      plastic_strain=ep, residuals=inc.residuals, sigma_n_bar=p_wall[order],
                      fields=fields, corner_z_bar=CORNER_Z_BAR, wall_p2=True,
                      plastic_fraction=plastic, contact_settled=inc.contact_settled,
-                     wall_mobilised=self._mobilised(u, order))
+                     wall_mobilised=mobilised[order])
 
-    def _mobilised(self, u, order):
-        """tan(mu) g at the sorted right-wall points (g the friction law's mobilised
-        fraction at each wall node's slip; 1 at the corner, whose pressure the
-        recovery leaves out)."""
+    def _mobilised(self, u):
+        """tan(mu) g at every wall P2 point (g the friction law's mobilised fraction
+        at each wall node's slip; 1 at the corner, whose pressure the recovery
+        leaves out)."""
         if getattr(self, "_wall_node_of", None) is None:
             node = {int(ix): j for j, (ix, _) in enumerate(self.wall_nodes)}
             self._wall_node_of = np.array([node.get(int(ix), -1)
                                            for ix in self._wall_pairs[:, 0]])
-        j = self._wall_node_of[order]
+        j = self._wall_node_of
         g, _ = self.friction(self.Tw.T @ u)
         return self.tan_mu * np.where(j >= 0, g[np.maximum(j, 0)], 1.0)
 
