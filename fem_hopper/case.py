@@ -31,6 +31,7 @@ from .errors import CaseError
 
 REQUIRED = object()
 MODEL_KINDS = ("theory", "1d", "2d")
+LINEAR_SOLVERS = ("auto", "superlu", "pardiso")   # 2D; see fem_hopper.wedge.linear
 
 
 def _num(v):
@@ -129,6 +130,10 @@ SCHEMA = {
         "viscosity_2d": ("number", None, _nonneg(),
                          ("2D: Duvaut-Lions relaxation length [u1_bar] in discharge; "
                           "default 0.004, 0 = rate independent")),
+        "linear_solver": ("string", "auto", None,
+                          ("2D: auto | superlu | pardiso (the optional fast extra); auto "
+                           "takes pardiso where installed for 20000 unknowns or more")),
+        "solver_threads": ("integer", 1, _at_least(1), "2D: threads of the pardiso solver"),
     },
 }
 TOP_LEVEL = {"title": ("string", "", None, "free text")}
@@ -173,6 +178,8 @@ class Case:
     max_iterations: int = 25
     tolerance: float = 1e-10
     max_cutbacks: int = 10
+    linear_solver: str = "auto"
+    solver_threads: int = 1
     # None: the model's own default (a model tells a given value from a default
     # by this, never by the raw TOML)
     apex_stiffness: float | None = None
@@ -397,6 +404,9 @@ def case_from_dict(data: dict, source: str = "<dict>", base_dir=None) -> Case:
     if mesh and base_dir is not None and not Path(mesh).is_absolute():
         mesh = str(Path(base_dir) / mesh)
     s = t["solver"]
+    if s["linear_solver"] not in LINEAR_SOLVERS:
+        _fail(source, f"[solver] linear_solver = {s['linear_solver']!r} is not one of "
+                      f"{', '.join(LINEAR_SOLVERS)}")
     return Case(
         title=top["title"], theta_w=float(h["theta_w"]),
         wall_friction=float(h["wall_friction"]), z1=float(h["z1"]), z2=float(h["z2"]),
@@ -411,7 +421,8 @@ def case_from_dict(data: dict, source: str = "<dict>", base_dir=None) -> Case:
         mesh=mesh, outlet=mo["outlet"], wall_law=mo["wall_law"],
         slip_scale=float(mo["slip_scale"]),
         max_iterations=s["max_iterations"], tolerance=float(s["tolerance"]),
-        max_cutbacks=s["max_cutbacks"], apex_stiffness=_float_or_none(s["apex_stiffness"]),
+        max_cutbacks=s["max_cutbacks"], linear_solver=s["linear_solver"],
+        solver_threads=s["solver_threads"], apex_stiffness=_float_or_none(s["apex_stiffness"]),
         cohesion_2d=_float_or_none(s["cohesion_2d"]), viscosity_2d=_float_or_none(s["viscosity_2d"]),
         source=source, raw=data)
 

@@ -201,10 +201,13 @@ def _branch_switch(newton, model, w, state, prev_state, load, new_load, new_u1,
 
 # active-set passes of the unilateral wall contact per increment
 CONTACT_PASSES = 6
+# halvings of an increment whose contact re-solve failed, retried with the
+# contact set that re-solve wanted, before the increment keeps its unsettled set
+CONTACT_CUTBACKS = 3
 
 
 def _contact(newton, model, w, state, load, u1, solved):
-    """(model, newton, solution, settled) after the model's contact active set.
+    """(model, newton, solution, settled, wanted) after the model's contact active set.
 
     A model with ``contact_update`` (the 2D wall: Signorini contact) is asked,
     after each converged solve, whether the solution releases or re-contacts a
@@ -212,24 +215,26 @@ def _contact(newton, model, w, state, load, u1, solved):
     model it returns (predictor: the last solution, projected onto its
     contact), up to CONTACT_PASSES times. A re-solve that fails, or a set that
     has not settled by then, keeps the last converged model and solution: a
-    node that flips every pass stays as it was.
+    node that flips every pass stays as it was. ``wanted`` is the model whose
+    re-solve failed (None otherwise): the driver may retry a smaller increment
+    with it.
     """
     if not hasattr(model, "contact_update"):
-        return model, newton, solved, True
+        return model, newton, solved, True, None
     for _ in range(CONTACT_PASSES):
         other = model.contact_update(solved[0], solved[1], load)
         if other is None:
-            return model, newton, solved, True
+            return model, newton, solved, True, None
         trial_newton = Newton(other, newton.tol, newton.max_iterations)
         try:
             again = trial_newton.solve(w, state, load, u1,
                                        predictor=other.contact_project(solved[0]))
         except DivergedError:
-            break
+            return model, newton, solved, False, other
         model, newton = other, trial_newton
         solved = (again[0], again[1], solved[2] + again[2], again[3],
                   list(solved[4]) + list(again[4]))
-    return model, newton, solved, model.contact_update(solved[0], solved[1], load) is None
+    return model, newton, solved, model.contact_update(solved[0], solved[1], load) is None, None
 
 
 def _self_similar(model):
@@ -332,6 +337,7 @@ def run_increments(model, targets, tolerance, max_iterations, max_cutbacks,
         last, prev_state = r["last"], r["prev_state"]
         first, start, done, ds, cuts = r["target"], r["start"], r["done"], r["ds"], r["cuts"]
     branch = None
+    contact_cuts = 0   # halvings made for the current step's contact set
     for index in range(first, len(targets)):
         target = targets[index]
         if index != first or resume is None:
@@ -377,8 +383,18 @@ def run_increments(model, targets, tolerance, max_iterations, max_cutbacks,
                         kind="mechanism" if exc.mechanism else "solver") from None
                 (w_new, trial, its, res, seq), branch = found
                 ds = BRANCH_FRACTION
-            model, newton, (w_new, trial, its, res, seq), settled = _contact(
+            model, newton, (w_new, trial, its, res, seq), settled, wanted = _contact(
                 newton, model, w, state, new_load, new_u1, (w_new, trial, its, res, seq))
+            if wanted is not None and contact_cuts < CONTACT_CUTBACKS:
+                # the set this solution wants did not converge over the whole
+                # step (a released free-surface corner node, whose neighbours
+                # are at the apex): retry half of it with that set from the start
+                model, newton = wanted, Newton(wanted, tolerance, max_iterations)
+                contact_cuts += 1
+                cuts += 1
+                ds *= 0.5
+                continue
+            contact_cuts = 0
             last = (w_new - w, new_load - load, new_u1 - u1)
             prev_state = state
             w, load, u1, done = w_new, new_load, new_u1, frac

@@ -87,6 +87,24 @@ def test_the_wall_never_pulls_the_seed_case():
         assert sn.min() >= -1e-3 and sn.max() > 3.0
 
 
+def test_a_released_corner_whose_resolve_stalls_is_settled_by_a_smaller_increment():
+    """Grid row 15/20/40/5/0 (full wall, psi = 0, default mesh): at u1_bar 17-19 the
+    free-surface corner node pulls, and its re-solve over the whole increment
+    stalled (relative residual 3e-4 to 2e-3), so the node stayed on the wall and
+    sigma_n reached -0.0070 gamma z1. Retrying half the increment with the node
+    released (increments.CONTACT_CUTBACKS) settles it: every state's contact is
+    settled and sigma_n >= -1e-3 gamma z1 (the regularising cohesion's scale)."""
+    case = case_from_dict({
+        "hopper": {"theta_w": 15.0, "wall_friction": 20.0, "z1": 1.0, "z2": 5.0},
+        "material": {"E": 1.0, "nu": 1 / 3, "phi": 40.0, "psi": 0.0, "c": 0.0, "gamma": 1.0},
+        "discharge": {"u1_bar_max": 22.0, "steps": 22},
+        "model": {"kind": "2d"}})
+    states = [s for s, _, _ in run_case(case)]
+    assert states[-1].u1_bar == pytest.approx(22.0)
+    assert all(s.contact_settled for s in states)
+    assert min(float(np.nanmin(s.sigma_n_bar)) for s in states) >= -1e-3
+
+
 def test_mesh_file_without_a_wall_is_refused(tmp_path):
     m = wedge_mesh(30.0, 1.0, 3.0, 0.5, half=True)
     m.field_data.pop("wall")
@@ -429,7 +447,10 @@ def test_discharge_passes_a_bifurcation_by_a_branch_switch(tmp_path):
     summary = json.loads((tmp_path / "o" / "summary.json").read_text())
     switches = summary["branch_switches"]
     assert switches and all(s["eigenvalue"] < 0 for s in switches)
-    assert switches[0]["u1_bar"] == pytest.approx(5.3252, abs=1e-3)
+    # where it switches depends on the increments before: 5.3252 while the step
+    # to 5.258 kept an unsettled contact set, 5.3215 (eigenvalue -1.2e-3) since
+    # that step is retried at a smaller size and settles (session 7)
+    assert switches[0]["u1_bar"] == pytest.approx(5.3215, abs=1e-3)
     import csv
     hist = list(csv.DictReader((tmp_path / "o" / "history.csv").read_text().splitlines()))
     u = [float(h["u1_bar"]) for h in hist]
@@ -438,24 +459,33 @@ def test_discharge_passes_a_bifurcation_by_a_branch_switch(tmp_path):
     assert abs(sn[k] - sn[k - 1]) <= 0.05 * max(sn)
 
 
-def test_in_place_friction_fold_equals_the_sparse_products():
-    """The full law's fold of the friction into K on K's own pattern (_fold_rows)
-    must equal the sparse-product form (_fold_sparse, used by the regularised law)
-    at a plastic, sliding state: bar 1e-13 of max |K| (round-off of one fold)."""
+@pytest.mark.parametrize("wall_law", ["full", "regularised"])
+def test_in_place_friction_fold_equals_the_sparse_products(wall_law):
+    """The fold of the friction into K on K's own pattern (``_fold``) must equal
+    its sparse-product form, written out here, K + Tw diag(tan mu g) Nw^T K +
+    Tw diag(tan mu rn dg) Tw^T, at a plastic, sliding state, for both wall laws:
+    bar 1e-13 of max |K| (round-off of one fold); its pattern stays K's."""
+    import scipy.sparse as sp
+
     from fem_hopper.wedge.assembly import PlaneStrainFE
-    case = wedge_case()
+    case = wedge_case() if wall_law == "full" else wedge_case(wall_law="regularised")
     fe = WedgeFE(case, h=0.3)
-    run = list(run_case(case, fe))
-    assert run[-1][0].u1_bar == pytest.approx(1.0)
     u = np.random.default_rng(5).normal(size=fe.ndofs) * 0.05
-    _, K0, trial = PlaneStrainFE.evaluate(fe, u, fe.initial_state(), 1.0)
+    R0, K0, trial = PlaneStrainFE.evaluate(fe, u, fe.initial_state(), 1.0)
     assert np.any(trial["region"] != 0)
-    R0 = PlaneStrainFE.evaluate(fe, u, fe.initial_state(), 1.0)[0]
     g, dg = fe.friction(fe.Tw.T @ u)
-    sparse = fe._fold_sparse(K0.copy(), g, fe.Nw.T @ R0, dg)
-    rows = fe._fold_rows(K0.copy(), g)
-    assert abs(sparse - rows).max() <= 1e-13 * abs(sparse).max()
-    assert abs(rows - K0).max() > 0   # the fold does act
+    rn = fe.Nw.T @ R0
+    if wall_law == "full":
+        dg = None
+        products = K0 + fe.Tw @ sp.diags(fe.tan_mu * g) @ (fe.Nw.T @ K0)
+    else:
+        assert np.abs(dg).max() > 0
+        products = K0 + fe.Tw @ sp.diags(fe.tan_mu * g) @ (fe.Nw.T @ K0) \
+            + fe.Tw @ sp.diags(fe.tan_mu * rn * dg) @ fe.Tw.T
+    folded = fe._fold(K0.copy(), g, rn, dg)
+    assert abs(products - folded).max() <= 1e-13 * abs(products).max()
+    assert np.array_equal(folded.indices, K0.indices)
+    assert abs(folded - K0).max() > 0   # the fold does act
 
 
 def test_zone_intervals_merge_runs_along_the_wall():

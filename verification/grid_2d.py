@@ -11,7 +11,10 @@ then discharged to ``u1_bar_max = 60`` in 60 increments. The grid:
   (``meshes/make_wedge_gmsh.py``; needs gmsh).
 
 For each row: whether it completed, the u1_bar reached, increments, cut-backs,
-Newton iterations and seconds, and with ``--half`` the same run with half the
+Newton iterations and seconds, the lowest wall pressure (``sigma_n_min_bar``),
+the increments that kept an unsettled contact set, the linear solver that
+``auto`` chose (pardiso on the larger meshes where the ``fast`` extra is
+installed), and with ``--half`` the same run with half the
 default regularisation and the largest change of a wall segment force against
 the largest segment force of the run (the 1 % criterion of issue 15).
 
@@ -49,7 +52,8 @@ FACTORS = {"theta_w": (15.0, 30.0), "wall": WALLS, "phi": (30.0, 40.0), "N": (5,
            "psi": (0.0, 10.0)}
 U1_BAR_MAX, STEPS = 60.0, 60
 COLUMNS = ("mesh", "theta_w", "mu", "wall_law", "phi", "N", "psi", "triangles", "completed",
-           "u1_bar_reached", "increments", "cutbacks", "iterations", "seconds", "sigma_n_min_bar", "stopped",
+           "u1_bar_reached", "increments", "cutbacks", "iterations", "seconds", "sigma_n_min_bar",
+           "unsettled_increments", "linear_solver", "stopped",
            "half_segment_over_peak_wall_force", "half_segment_over_peak_segment_force",
            "half_total_over_peak_wall_force")
 
@@ -148,6 +152,10 @@ def one_row(job):
            "cutbacks": sum(c for _, c in states),
            "iterations": sum(s.iterations for s, _ in states), "seconds": round(seconds, 2),
            "stopped": stopped,
+           # increments that kept a contact set their re-solve did not settle
+           "unsettled_increments": sum(not s.contact_settled for s, _ in states),
+           # auto takes pardiso on the larger meshes where the fast extra is installed
+           "linear_solver": model.linear_solver_summary()["used"],
            # the lowest wall pressure of any state (the wall never pulls: >= -1e-3)
            "sigma_n_min_bar": min((float(np.nanmin(s.sigma_n_bar)) for s, _ in states),
                                   default=float("nan"))}

@@ -119,8 +119,11 @@ class PlaneStrainFE:
         R = self.internal_force(sig) - load * self.weight
         DB = (D.reshape(ne, nq, 3, 3) @ self.B).reshape(ne, nq * 3, -1)
         Ke = self.BtW @ DB
-        K = self._csr.copy()
-        K.data = np.bincount(self._slot, Ke.ravel(), minlength=self._csr.nnz)
+        # K shares the pattern's index arrays (never changed in place): the wedge's
+        # reduction recognises its pattern by the arrays' address, not by comparing 7M indices
+        p = self._csr
+        K = sp.csr_matrix((np.bincount(self._slot, Ke.ravel(), minlength=p.nnz), p.indices,
+                           p.indptr), shape=p.shape, copy=False)
         return R, K, dict(new, sigma=sig)
 
     def _projector(self):

@@ -47,7 +47,6 @@ from dataclasses import replace
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 from skfem import Basis, BilinearForm, ElementTriP2, FacetBasis
 
 from ..case import Case
@@ -55,6 +54,7 @@ from ..errors import CaseError
 from ..material.mohr_coulomb import MohrCoulomb
 from .assembly import PlaneStrainFE
 from .branch import WedgeBranch
+from .linear import Reduction, linear_solver, pardiso_available
 from .mesh import load_mesh
 from .states import WedgeStates
 from .walls import WedgeWalls
@@ -98,6 +98,8 @@ MEASURED_ROWS_WITHIN_CRITERION = (41, 55)
 
 # below this margin (deg) between wall friction and phi the 2D model warns
 FRICTION_MARGIN = 4.0
+# contact sets whose reduction and factorisation a model keeps (WedgeFE._linear)
+LINEAR_CACHE = 4
 
 
 def check_case(case: Case) -> list[str]:
@@ -107,6 +109,11 @@ def check_case(case: Case) -> list[str]:
     than the material is a failure plane and no static solution exists; close
     to phi one may not exist either.
     """
+    if case.linear_solver == "pardiso" and not pardiso_available():
+        raise CaseError(
+            f"{case.source}: [solver] linear_solver = 'pardiso' needs the optional fast "
+            "extra (pip install 'fem-hopper[fast]'), which is not installed; allowed "
+            "without it: 'auto', 'superlu'")
     if case.wall_law != "full":
         return []
     if case.wall_friction >= case.phi:
@@ -147,6 +154,10 @@ class WedgeFE(WedgeWalls, WedgeBranch, WedgeStates, PlaneStrainFE):
         self._constraints()
         self._wall_mass()
         self._rows = self._fold_indices()
+        # (Reduction, linear solver) per contact set, shared by the copies, and
+        # the counts of the solvers evicted from it
+        self._linear_cache = {}
+        self._linear_evicted = {"analyses": 0, "fallbacks": 0}
 
     # -- set-up --------------------------------------------------------------
     def _constraints(self):
@@ -323,7 +334,8 @@ class WedgeFE(WedgeWalls, WedgeBranch, WedgeStates, PlaneStrainFE):
                 "measured_by": "verification/grid_2d.py --half (verification/grid_2d.csv)",
                 "note": "the grid's largest, not this run's: fem-hopper run "
                         "--check-regularisation measures this run's"}
-        return {"cohesion_bar_used": self.cohesion, "regularisation": reg}
+        return {"cohesion_bar_used": self.cohesion, "regularisation": reg,
+                "linear_solver": self.linear_solver_summary()}
 
     def failure_hint(self):
         """Advice appended to a failed run's message, or ""."""
@@ -399,27 +411,54 @@ class WedgeFE(WedgeWalls, WedgeBranch, WedgeStates, PlaneStrainFE):
         g, dg = self.friction(self.Tw.T @ u)
         rn = self.Nw.T @ R
         R = R + self.Tw @ (self.tan_mu * g * rn)
-        K = self._fold_rows(K, g) if self.case.wall_law == "full" else \
-            self._fold_sparse(K, g, rn, dg)
+        K = self._fold(K, g) if self.case.wall_law == "full" else self._fold(K, g, rn, dg)
         return R, K, trial
 
     def equations(self, R):
         return self.P @ R
 
+    def _linear(self):
+        """(Reduction, solver) of this contact set, built once and kept.
+
+        The cache is shared by the model's copies (start variants, contact
+        sets); a node that flips back finds its set's analysis again. Bounded
+        because one entry holds a factorisation (hundreds of MB at 30k triangles).
+        """
+        key = self.released.tobytes()
+        cache = self._linear_cache
+        if key not in cache:
+            if len(cache) >= LINEAR_CACHE:
+                old = cache.pop(next(iter(cache)))[1]
+                for k in self._linear_evicted:
+                    self._linear_evicted[k] += getattr(old, k, 0)
+            cache[key] = (Reduction(self.P, self.T, self._csr),
+                          linear_solver(self.case.linear_solver, self.T.shape[1],
+                                        self.case.solver_threads))
+        return cache[key]
+
     def reduced(self, K):
         """P K T: the tangent on the free and wall-tangential unknowns (CSC)."""
-        return (self.P @ K @ self.T).tocsc()
+        return self._linear()[0](K)
 
     def correction(self, K, R, dwb):
         dw = np.zeros_like(R)
         dw[self.prescribed_dofs] = dwb
-        rhs = -(self.P @ (R + K[:, self.prescribed_dofs] @ dwb))
-        Kr = self.reduced(K)
-        # the symmetric-pattern ordering is ~3x faster than SuperLU's default here,
-        # and SymmetricMode (diagonal pivots preferred, off-diagonal ones still taken
-        # below 0.1 of the column's largest) another 1.5x on 8k triangles, with the
-        # same relative residual (1.6e-12 on a discharge tangent with 756 plastic points)
-        lu = spla.splu(Kr, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.1,
-                       options={"SymmetricMode": True})
-        dw += self.T @ lu.solve(rhs)
+        if np.any(dwb):
+            R = R + K[:, self.prescribed_dofs] @ dwb
+        reduction, solver = self._linear()
+        dw += self.T @ solver.solve(reduction(K), -(self.P @ R))
         return dw
+
+    def linear_solver_summary(self):
+        """For summary.json: the linear solver asked for and used, and for Pardiso
+        its analyses and the solves handed to SuperLU after its residual check."""
+        kept = [s for _, s in self._linear_cache.values()]
+        if not kept:   # nothing solved yet: build this contact set's
+            kept = [self._linear()[1]]
+        out = {"asked": self.case.linear_solver, "used": kept[-1].name}
+        if kept[-1].name == "pardiso":
+            out.update(threads=self.case.solver_threads,
+                       analyses=self._linear_evicted["analyses"] + sum(s.analyses for s in kept),
+                       superlu_fallbacks=self._linear_evicted["fallbacks"]
+                       + sum(s.fallbacks for s in kept))
+        return out

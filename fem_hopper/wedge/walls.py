@@ -20,7 +20,7 @@ CONTACT_TOLERANCE = 1e-9
 
 
 class WedgeWalls:
-    """friction, the friction folds, wall_pressure and the contact active set."""
+    """friction, the friction fold, wall_pressure and the contact active set."""
 
     def friction(self, u_t):
         """g and dg/du_t: the mobilised fraction of tan(mu) against the slip u_t (< 0 down).
@@ -36,25 +36,30 @@ class WedgeWalls:
         g = np.tanh(-u_t / d)
         return g, -(1 - g * g) / d
 
-    def _fold_sparse(self, K, g, rn, dg):
-        """K + Tw diag(tan mu g) Nw^T K + Tw diag(tan mu rn dg) Tw^T (any wall law)."""
-        K = K + self.Tw @ sp.diags(self.tan_mu * g) @ (self.Nw.T @ K) \
-            + self.Tw @ sp.diags(self.tan_mu * rn * dg) @ self.Tw.T
-        return K.tocsr()
+    def _fold(self, K, g, rn=None, dg=None):
+        """K + Tw diag(tan mu g) Nw^T K (+ Tw diag(tan mu rn dg) Tw^T), in place on K's pattern.
 
-    def _fold_rows(self, K, g):
-        """The same fold for the full law (dg = 0), in place on K's own pattern.
-
-        A wall node's x and z rows have the same columns (the vector element
-        couples both components to the same dofs), so Nw^T K is a combination of
-        two aligned rows and adding it back along the tangent keeps K's pattern:
-        no sparse products, which cost as much as the return map at 2k triangles.
-        K comes from ``evaluate`` on the assembly's CSR pattern, whose slots
-        ``_fold_indices`` located once.
+        The second term is the regularised law's dg/du_t (None for the full
+        law, whose g is constant). A wall node's x and z rows have the same
+        columns (the vector element couples both components to the same dofs),
+        so Nw^T K is a combination of two aligned rows, and adding it back along
+        the tangent keeps K's pattern; the second term lives on the node's own
+        2 x 2 block, also in the pattern. Why in place and not the sparse
+        products: those cost as much as the return map at 2k triangles, and a
+        fixed pattern lets the reduction and the linear solver's analysis be
+        done once (:mod:`.linear`). K comes from ``evaluate`` on the assembly's
+        CSR pattern, whose slots ``_fold_indices`` located once.
         """
         px, pz, node, tx, tz, nx, nz = self._rows
         d = K.data
         w = self.tan_mu * g[node] * (nx[node] * d[px] + nz[node] * d[pz])
+        if dg is not None:
+            c = self.tan_mu * rn * dg
+            sxx, sxz, szx, szz = self._blocks
+            d[sxx] += c * tx * tx
+            d[sxz] += c * tx * tz
+            d[szx] += c * tz * tx
+            d[szz] += c * tz * tz
         d[px] += tx[node] * w
         d[pz] += tz[node] * w
         return K
@@ -74,6 +79,11 @@ class WedgeWalls:
         tw = np.asarray(self.Tw.sum(axis=1)).ravel()   # each dof row holds one entry
         wn = self.wall_nodes.reshape(-1, 2)
         normals = self.wall_normals.reshape(-1, 2)
+        # the slots of each wall node's (x, z) x (x, z) block (the pattern's data
+        # holds its own slot numbers)
+        slot = self._csr
+        self._blocks = tuple(np.asarray(slot[wn[:, a], wn[:, b]]).ravel().astype(int)
+                             for a, b in ((0, 0), (0, 1), (1, 0), (1, 1)))
         return (np.concatenate(px), np.concatenate(pz), np.concatenate(node),
                 tw[wn[:, 0]], tw[wn[:, 1]], normals[:, 0], normals[:, 1])
 
