@@ -201,8 +201,8 @@ def _branch_switch(newton, model, w, state, prev_state, load, new_load, new_u1,
 
 # active-set passes of the unilateral wall contact per increment
 CONTACT_PASSES = 6
-# halvings of an increment whose contact re-solve failed, retried with the
-# contact set that re-solve wanted, before the increment keeps its unsettled set
+# halvings of a discharge increment whose contact re-solve failed, retried with
+# the contact set that re-solve wanted, before the increment keeps its unsettled set
 CONTACT_CUTBACKS = 3
 
 
@@ -385,13 +385,16 @@ def run_increments(model, targets, tolerance, max_iterations, max_cutbacks,
                 ds = BRANCH_FRACTION
             model, newton, (w_new, trial, its, res, seq), settled, wanted = _contact(
                 newton, model, w, state, new_load, new_u1, (w_new, trial, its, res, seq))
-            if wanted is not None and contact_cuts < CONTACT_CUTBACKS:
+            if wanted is not None and contact_cuts < CONTACT_CUTBACKS and not target.filling:
                 # the set this solution wants did not converge over the whole
                 # step (a released free-surface corner node, whose neighbours
-                # are at the apex): retry half of it with that set from the start
+                # are at the apex): retry half of it with that set from the start.
+                # Discharge only: in filling the retries changed the path of grid
+                # row 30/40/40/5/0 (regularised wall), which then failed at load
+                # 0.024 (it fills as before without them). Not counted against
+                # max_cutbacks, which bound the halvings the material asks for
                 model, newton = wanted, Newton(wanted, tolerance, max_iterations)
                 contact_cuts += 1
-                cuts += 1
                 ds *= 0.5
                 continue
             contact_cuts = 0
