@@ -93,7 +93,7 @@ VISCOSITY_2D = 4e-3
 # force over the run's peak wall force, and how many of the rows with a half run
 # stay within the 1 % criterion (verification/grid_2d.csv, column
 # half_segment_over_peak_wall_force; tests/test_grid_2d.py keeps both equal to it)
-MEASURED_HALF_VISCOSITY_EFFECT = 0.03035
+MEASURED_HALF_VISCOSITY_EFFECT = 0.03607
 MEASURED_ROWS_WITHIN_CRITERION = (41, 55)
 
 # below this margin (deg) between wall friction and phi the 2D model warns
