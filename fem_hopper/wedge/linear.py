@@ -39,6 +39,7 @@ True
 from __future__ import annotations
 
 import ctypes
+import functools
 import weakref
 
 import numpy as np
@@ -55,6 +56,9 @@ RESIDUAL_BAR = 1e-8
 # below this many reduced unknowns SuperLU's factorisation beats Pardiso's
 # numerical factorisation with the analysis reused (benchmarks/bench_2d.py)
 AUTO_PARDISO_UNKNOWNS = 20000
+PARDISO_MISSING = ("[solver] linear_solver = 'pardiso' needs the optional fast extra "
+                   "(pip install 'fem-hopper[fast]'), which is not installed; allowed "
+                   "without it: 'auto', 'superlu'")
 
 
 def _expand(starts, counts):
@@ -104,10 +108,10 @@ class Reduction:
 
     def __call__(self, K):
         ptr, idx = self._pattern
-        shared = K.indices.size == idx.size and K.indices.ctypes.data == idx.ctypes.data \
-            and K.indptr.ctypes.data == ptr.ctypes.data
-        if not (shared or (K.indices.size == idx.size and np.array_equal(K.indices, idx)
-                           and np.array_equal(K.indptr, ptr))):
+        shared = (K.indices.ctypes.data == idx.ctypes.data
+                  and K.indptr.ctypes.data == ptr.ctypes.data)
+        if K.indices.size != idx.size or not (
+                shared or (np.array_equal(K.indices, idx) and np.array_equal(K.indptr, ptr))):
             raise ValueError("K is not on the pattern this reduction was built for")
         return sp.csc_matrix((self.map @ K.data, self.indices, self.indptr),
                              shape=self.shape)
@@ -137,8 +141,13 @@ def pardiso_available():
     return True
 
 
+@functools.lru_cache(maxsize=1)
 def _pardiso_library():
-    """(pardiso, mkl_rt) from PyPardiso's own search for MKL's runtime library."""
+    """(pardiso, mkl_rt) from PyPardiso's own search for MKL's runtime library.
+
+    Cached: the search globs the environment's library folders (0.15 s a call,
+    1.5 s with the first import), and every availability check and every new
+    contact set's solver asks for the library."""
     import pypardiso  # the optional extra; ImportError without it
 
     found = pypardiso.PyPardisoSolver()
@@ -246,9 +255,7 @@ def linear_solver(name, unknowns, threads=1):
     if name == "superlu":
         return SuperLUSolver()
     if name == "pardiso" and not pardiso_available():
-        raise CaseError("[solver] linear_solver = 'pardiso' needs the optional fast extra "
-                        "(pip install 'fem-hopper[fast]'), which is not installed; allowed "
-                        "without it: 'auto' or 'superlu'")
+        raise CaseError(PARDISO_MISSING)
     if name == "pardiso" or (unknowns >= AUTO_PARDISO_UNKNOWNS and pardiso_available()):
         return PardisoSolver(threads)
     return SuperLUSolver()

@@ -54,7 +54,7 @@ from ..errors import CaseError
 from ..material.mohr_coulomb import MohrCoulomb
 from .assembly import PlaneStrainFE
 from .branch import WedgeBranch
-from .linear import Reduction, linear_solver, pardiso_available
+from .linear import PARDISO_MISSING, Reduction, linear_solver, pardiso_available
 from .mesh import load_mesh
 from .states import WedgeStates
 from .walls import WedgeWalls
@@ -110,10 +110,7 @@ def check_case(case: Case) -> list[str]:
     to phi one may not exist either.
     """
     if case.linear_solver == "pardiso" and not pardiso_available():
-        raise CaseError(
-            f"{case.source}: [solver] linear_solver = 'pardiso' needs the optional fast "
-            "extra (pip install 'fem-hopper[fast]'), which is not installed; allowed "
-            "without it: 'auto', 'superlu'")
+        raise CaseError(f"{case.source}: {PARDISO_MISSING}")
     if case.wall_law != "full":
         return []
     if case.wall_friction >= case.phi:
@@ -153,7 +150,7 @@ class WedgeFE(WedgeWalls, WedgeBranch, WedgeStates, PlaneStrainFE):
         self.self_similar_start = self.cohesion_scales and case.wall_law == "full"
         self._constraints()
         self._wall_mass()
-        self._rows = self._fold_indices()
+        self._rows, self._blocks = self._fold_indices()
         # (Reduction, linear solver) per contact set, shared by the copies, and
         # the counts of the solvers evicted from it
         self._linear_cache = {}
@@ -411,7 +408,7 @@ class WedgeFE(WedgeWalls, WedgeBranch, WedgeStates, PlaneStrainFE):
         g, dg = self.friction(self.Tw.T @ u)
         rn = self.Nw.T @ R
         R = R + self.Tw @ (self.tan_mu * g * rn)
-        K = self._fold(K, g) if self.case.wall_law == "full" else self._fold(K, g, rn, dg)
+        K = self._fold(K, g, rn, None if self.case.wall_law == "full" else dg)
         return R, K, trial
 
     def equations(self, R):

@@ -65,7 +65,8 @@ class WedgeWalls:
         return K
 
     def _fold_indices(self):
-        """Slots of the wall nodes' x and z rows in the CSR pattern, and their geometry."""
+        """(rows, blocks): the slots of the wall nodes' x and z rows in the CSR pattern
+        with their geometry, and the slots of each node's (x, z) x (x, z) block."""
         ptr, idx = self._csr.indptr, self._csr.indices
         px, pz, node = [np.zeros(0, int)], [np.zeros(0, int)], [np.zeros(0, int)]
         for j, (ix, iz) in enumerate(self.wall_nodes):
@@ -79,13 +80,12 @@ class WedgeWalls:
         tw = np.asarray(self.Tw.sum(axis=1)).ravel()   # each dof row holds one entry
         wn = self.wall_nodes.reshape(-1, 2)
         normals = self.wall_normals.reshape(-1, 2)
-        # the slots of each wall node's (x, z) x (x, z) block (the pattern's data
-        # holds its own slot numbers)
-        slot = self._csr
-        self._blocks = tuple(np.asarray(slot[wn[:, a], wn[:, b]]).ravel().astype(int)
-                             for a, b in ((0, 0), (0, 1), (1, 0), (1, 1)))
-        return (np.concatenate(px), np.concatenate(pz), np.concatenate(node),
+        # the pattern's data holds its own slot numbers
+        blocks = tuple(np.asarray(self._csr[wn[:, a], wn[:, b]]).ravel().astype(int)
+                       for a, b in ((0, 0), (0, 1), (1, 0), (1, 1)))
+        rows = (np.concatenate(px), np.concatenate(pz), np.concatenate(node),
                 tw[wn[:, 0]], tw[wn[:, 1]], normals[:, 0], normals[:, 1])
+        return rows, blocks
 
     # -- wall values ---------------------------------------------------------
     def wall_pressure(self, R):
