@@ -10,9 +10,9 @@ Layout (each room may import only the rooms above it in this list, and its own):
 * ``errors``, ``state``, ``material/``, ``estimators``, ``progress``: exceptions, the
   State every model yields, the constitutive law, transitions read off FE samples,
   progress on stderr (a bar on a terminal);
-* ``case``: a validated case file;
+* ``case``, ``newton``: a validated case file; Newton's method on one increment;
 * ``theory/``, ``increments``, ``model1d``, ``wedge/``, ``fe_key_results``: the
-  closed-form references, the Newton driver, the 1D and the 2D model, the key
+  closed-form references, the driver over the increments, the 1D and the 2D model, the key
   results of a 1D run;
 * ``run``, ``wall_forces``: wires a case to its model and runs it; the segment
   forces on the wall of a State;

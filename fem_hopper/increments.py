@@ -17,22 +17,18 @@ the halvings are used up, a model with ``branch_predictors`` gets one more try: 
 branch switch at a bifurcation (:func:`_branch_switch`); the State it yields
 carries the critical eigenvalue in ``branch_eigenvalue``. A model whose
 ``self_similar_start`` is true gets no cut-backs of its first increment
-(:func:`_self_similar`). A model may offer ``start_variants``: models of the
-same problem (the 2D one with associated flow, say) that the first increment is
-solved with in turn, each from the last, to make the predictor of the real
-solve (:func:`_start_detour`); the driver does the solving, the model only
-hands over the variants. A model with ``contact_update`` (the 2D wall's
+(:func:`_self_similar`). A model may offer ``start_paths``: families of models
+of the same problem (the 2D one from associated flow to its own psi, say) that
+the first increment is solved along, each stage from the last, the last stage
+the model's own solve (:func:`_start_walk`); the driver does the solving, the
+model only hands over the paths. A model with ``contact_update`` (the 2D wall's
 unilateral contact) is asked after each converged solve whether its active set
 changes, and the increment is solved again with the model it returns
 (:func:`_contact`). ``checkpoint`` and ``resume`` save and restore the driver's
 whole position (:func:`run_increments`).
 
-Convergence of an iteration needs both
-
-* ||equations(R)|| <= tol * max(||load * weight||, ||R_prescribed||) (residual
-  relative to the load and reaction scale), and
-* ||dw|| <= sqrt(tol) * max(||w||, tiny) (the last correction is negligible;
-  with quadratic convergence it is then ~tol as well).
+Each increment is solved by :class:`fem_hopper.newton.Newton` (its convergence
+criteria are there).
 
 Example
 -------
@@ -55,22 +51,16 @@ True
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterator
 from dataclasses import dataclass, replace
 
 import numpy as np
-import scipy.sparse.linalg as spla
 
 from .errors import DivergedError, SolverError
+from .newton import Newton, sparse_correction
 from .state import Increment, State
 
-# An increment whose residual ends within this factor of the tolerance while its
-# displacement correction will not settle has found equilibrium but not a unique
-# displacement: reported as a mechanism (a heuristic: a sliding mode makes the
-# tangent singular, and the corrections then wander along it).
-MECHANISM_FACTOR = 10.0
-
+__all__ = ["Newton", "Target", "loading_programme", "run_increments", "sparse_correction"]
 
 @dataclass(frozen=True)
 class Target:
@@ -87,90 +77,6 @@ def loading_programme(case) -> list[Target]:
     out += [Target(1.0, float(u), False, case.is_recorded(float(u)))
             for u in case.discharge_schedule()]
     return out
-
-
-def _norm(x):
-    return float(np.linalg.norm(x))
-
-
-class Newton:
-    def __init__(self, model, tol, max_iterations):
-        self.model, self.tol, self.max_iterations = model, tol, max_iterations
-
-    def residual_scale(self, R, load):
-        m = self.model
-        return max(_norm(load * m.weight), _norm(R[m.prescribed_dofs]), 1e-300)
-
-    def solve(self, w0, state0, load, u1, predictor=None, max_iterations=None):
-        """Newton from the converged (w0, state0) to (load, u1).
-
-        ``predictor`` is a first guess of w at the new load (it must carry the new
-        outlet value); without it the first correction carries the prescribed
-        outlet increment through the tangent. ``max_iterations`` overrides the
-        driver's limit. Returns w, trial, its, res, residuals.
-        """
-        m = self.model
-        limit = max_iterations or self.max_iterations
-        w = w0.copy() if predictor is None else predictor.copy()
-        R, K, trial = m.evaluate(w, state0, load)
-        dwb = m.prescribed(u1) - w[m.prescribed_dofs]
-        residuals = []
-        for it in range(1, limit + 1):
-            dw = m.correction(K, R, dwb)
-            dwb = 0.0 * dwb
-            if not np.all(np.isfinite(dw)):
-                raise DivergedError("non-finite correction")
-            w, R, K, trial = self._line_search(w, dw, R, state0, load,
-                                               first=it == 1 and predictor is None,
-                                               floor=self.tol * self.residual_scale(R, load))
-            res = _norm(m.equations(R)) / self.residual_scale(R, load)
-            residuals.append(res)
-            if not math.isfinite(res):
-                raise DivergedError("non-finite residual")
-            if it >= 4 and res > 10 * min(residuals):
-                # growing again after the early iterations: cut back now rather than
-                # spend the remaining iterations (stage 2 has almost no deviatoric
-                # stiffness at the outlet, and a diverging start does not recover)
-                raise DivergedError(f"diverging at iteration {it} (relative residual {res:.3g})")
-            if res <= self.tol and _norm(dw) <= math.sqrt(self.tol) * max(_norm(w), 1e-300):
-                return w, trial, it, res, residuals
-        if residuals[-1] <= MECHANISM_FACTOR * self.tol:
-            raise DivergedError(f"equilibrium reached (relative residual {residuals[-1]:.3g}) but "
-                            f"the displacement correction did not settle in "
-                            f"{limit} iterations: a mechanism", mechanism=True)
-        raise DivergedError(f"no convergence in {limit} iterations "
-                        f"(relative residual {residuals[-1]:.3g})")
-
-    def _line_search(self, w, dw, R, state0, load, first, floor):
-        """Backtracking on ||R_free||; the first (load-carrying) step is taken whole.
-
-        A step whose residual is already below the convergence floor is taken
-        whole too: below it the residual is round-off and cannot guide a search.
-        """
-        m = self.model
-        r0 = _norm(m.equations(R))
-        alpha, best = 1.0, None
-        for _ in range(6):
-            wt = w + alpha * dw
-            Rt, Kt, trial = m.evaluate(wt, state0, load)
-            rt = _norm(m.equations(Rt))
-            if best is None or rt < best[0]:
-                best = (rt, wt, Rt, Kt, trial)
-            if first or rt <= floor or rt <= (1 - 1e-4 * alpha) * r0:
-                break
-            alpha *= 0.5
-        _, wt, Rt, Kt, trial = best
-        return wt, Rt, Kt, trial
-
-
-def sparse_correction(K, R, free, prescribed_dofs, dwb):
-    """Newton correction for a scipy.sparse K: free dofs solved, the prescribed
-    ones moved by dwb."""
-    dw = np.zeros_like(R)
-    dw[prescribed_dofs] = dwb
-    rhs = -R[free] - K[free][:, prescribed_dofs] @ dwb
-    dw[free] = spla.spsolve(K[free][:, free].tocsc(), rhs)
-    return dw
 
 
 # after the cut-backs, a branch switch is tried over this fraction of the target
@@ -249,23 +155,95 @@ def _self_similar(model):
     return bool(getattr(model, "self_similar_start", False))
 
 
-def _start_detour(newton, model, w0, state0, load, u1, guess):
-    """The predictor of the first increment, from the model's ``start_variants``.
+# the start detour's walks: the smallest step (a fraction of a path) that a
+# failing step is halved down to. Steps of half the way from psi = phi (40 -> 20
+# -> 0) failed on 8k triangles (grid row h/4 30/10/40/5/0, residual 0.98 at
+# psi 0) where quarter steps converged
+START_MIN_STEP = 1.0 / 16
 
-    Each variant solves the same increment from the same converged start
-    (w0, state0), each from the last one's answer; the last answer is the
-    predictor of the real solve, which alone defines the new state. ``guess``
-    when the model has no variants or one of them fails.
+
+def _start_walk(newton, model, w0, state0, load, u1, guess, max_iterations, halve=True):
+    """The first increment, (w, trial, its, res, residuals), along the model's ``start_paths``.
+
+    ``start_paths`` is ((path, first step), ...): ``path(s)`` a model of the same
+    problem for s from 1 (easy: associated flow, say) to 0, each path's 0 the
+    next one's 1, the last one's 0 the model itself. The increment is solved at
+    the first path's s = 1, then each path is walked down to s = 0 in its steps,
+    every stage from the same converged start (w0, state0) and from the last
+    stage's answer; the last stage is the model's own solve (with
+    ``max_iterations``), which alone defines the new state. Every stage solves
+    the same one-step problem from the virgin state, so the walk changes
+    Newton's path, not the answer.
+
+    First the walk in the paths' own steps, as the fixed detour that preceded
+    it (psi = phi with 10x the cohesion, psi = phi, psi halfway, the model):
+    when a stage fails, the model's solve starts from ``guess``. Only if the model's solve then fails, and with ``halve``,
+    the walk goes again (reusing the stages solved) and halves a step that
+    fails, down to ``START_MIN_STEP``, going on from the last stage that
+    converged. So every run that entered the first increment before enters it
+    with the same solves and keeps its digits. The driver halves only for a
+    self-similar model, whose first increment cannot be cut back: in a problem
+    that does not scale (the regularised wall law, a real cohesion) the
+    cut-back stays the remedy, as a smaller first step follows the loading path
+    more closely (a first increment of 0.1 reached by halving made grid row
+    30/40/40/5/0, regularised, fail at load 0.125; it fills from one of 0.0125).
+
+    Raises
+    ------
+    DivergedError
+        From the model's own solve.
     """
-    variants = getattr(model, "start_variants", ())
-    w = guess
+    paths = getattr(model, "start_paths", ())
+
+    def real(w):
+        return newton.solve(w0, state0, load, u1, predictor=w, max_iterations=max_iterations)
+
+    if not paths:
+        return real(guess)
+    last = len(paths) - 1
+    done = {}   # (path, from s, to s): answer or DivergedError, for the second walk
+
+    def stage(k, s_from, s_to, w):
+        if (k, s_from, s_to) not in done:
+            try:
+                done[k, s_from, s_to] = real(w) if (k, s_to) == (last, 0.0) else Newton(
+                    paths[k][0](s_to), newton.tol, newton.max_iterations).solve(
+                    w0, state0, load, u1, predictor=w)[0]
+            except DivergedError as exc:
+                done[k, s_from, s_to] = exc
+        return done[k, s_from, s_to]
+
+    def walk(halving):
+        w = stage(0, None, 1.0, guess)
+        if isinstance(w, DivergedError):
+            return real(guess)
+        for k, (_, ds) in enumerate(paths):
+            s = 1.0
+            while True:
+                s_to = max(0.0, s - ds)
+                out = stage(k, s, s_to, w)
+                final = (k, s_to) == (last, 0.0)
+                if not isinstance(out, DivergedError):
+                    if final:
+                        return out
+                    w, s = out, s_to
+                    if s == 0.0:
+                        break
+                    continue
+                ds *= 0.5
+                if halving and ds >= START_MIN_STEP:
+                    continue
+                if final:
+                    raise out
+                return real(w if halving else guess)
+        return real(w)
+
     try:
-        for variant in variants:
-            w, *_ = Newton(variant, newton.tol, newton.max_iterations).solve(
-                w0, state0, load, u1, predictor=w)
+        return walk(False)
     except DivergedError:
-        return guess
-    return w
+        if not halve:
+            raise
+    return walk(True)
 
 
 def _towards(start, target, frac):
@@ -348,15 +326,18 @@ def run_increments(model, targets, tolerance, max_iterations, max_cutbacks,
             new_load, new_u1 = _towards(start, target, frac)
             guess = None if predictor == "tangent" else _secant(w, last, new_load - load,
                                                                 new_u1 - u1)
-            if step == 0:
-                # from the virgin state: the model's own way into the first increment
-                guess = _start_detour(newton, model, w, state, new_load, new_u1, guess)
             try:
-                # the virgin-state increment gets twice the iterations: its start is
-                # the worst predictor, and with the 2D apex tangent its tail is linear
-                w_new, trial, its, res, seq = newton.solve(
-                    w, state, new_load, new_u1, predictor=guess,
-                    max_iterations=2 * max_iterations if step == 0 else None)
+                if step == 0:
+                    # from the virgin state: the model's own way into the first
+                    # increment, whose own solve gets twice the iterations (its
+                    # start is the worst predictor, and with the 2D apex tangent
+                    # its tail is linear)
+                    w_new, trial, its, res, seq = _start_walk(
+                        newton, model, w, state, new_load, new_u1, guess,
+                        2 * max_iterations, halve=_self_similar(model))
+                else:
+                    w_new, trial, its, res, seq = newton.solve(
+                        w, state, new_load, new_u1, predictor=guess)
             except DivergedError as exc:
                 cuts += 1
                 ds *= 0.5

@@ -112,7 +112,7 @@ def test_einsum_assembly_equals_skfem_assembly(order):
     enters. Tolerance: both sides sum the same O(1) products in a different
     order, so they agree to round-off (1e-12).
     """
-    from fem_hopper.increments import sparse_correction
+    from fem_hopper.newton import sparse_correction
     fe = SliceFE(make_case(15.0, 15.0, elements=30, order=order))
     rng = np.random.default_rng(0)
     mat = fe.initial_state()

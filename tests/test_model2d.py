@@ -282,27 +282,85 @@ def test_regularised_friction_sticks_and_allows_mu_at_phi(case_file, tmp_path):
     assert r.returncode == 0, r.stderr
 
 
-def test_start_detour_enters_the_first_increment_through_associated_flow():
-    from fem_hopper.increments import Newton, _start_detour
+def test_start_walk_enters_the_first_increment_through_associated_flow():
+    from fem_hopper.increments import Newton, _start_walk
     fe = WedgeFE(wedge_case(), h=0.3)
-    # the variants: psi = phi with 10x the cohesion, psi = phi, psi halfway; the
-    # model itself is left as it is
-    assert [(v.material.psi, v.cohesion / fe.cohesion) for v in fe.start_variants] == \
-        [(30.0, 10.0), (30.0, 1.0), (15.0, 1.0)]
+    # the paths: associated flow with 10x, then 1x the cohesion; psi from phi to
+    # the model's (the model itself at its end)
+    (assoc_path, step_a), (psi_path, step_p) = fe.start_paths
+    assert (step_a, step_p) == (1.0, 0.5)
+    assert [(v.material.psi, v.cohesion / fe.cohesion) for v in
+            (assoc_path(1.0), assoc_path(0.0), psi_path(1.0), psi_path(0.5))] == \
+        [(30.0, 10.0), (30.0, 1.0), (30.0, 1.0), (15.0, 1.0)]
+    assert psi_path(0.0) is fe
     newton = Newton(fe, 1e-10, 25)
     w0, st0 = np.zeros(fe.ndofs), fe.initial_state()
-    guess = _start_detour(newton, fe, w0, st0, 0.2, 0.0, None)
-    assert guess is not None and np.abs(guess).max() > 0
+    w, *_ = _start_walk(newton, fe, w0, st0, 0.2, 0.0, None, 50)
     assert fe.material.psi == 0.0 and fe.cohesion == 1e-3   # the real model untouched
-    w, *_ = newton.solve(w0, st0, 0.2, 0.0, predictor=guess)
     w_plain, *_ = newton.solve(w0, st0, 0.2, 0.0)
     # the same increment's equations: the predictor changes the path, not the answer
     # (both solves stop with quadratic convergence at 1e-10 residual; bar 1e-6)
     assert np.abs(w - w_plain).max() <= 1e-6 * np.abs(w_plain).max()
     assoc = WedgeFE(wedge_case(), h=0.3)
     assoc.material = type(assoc.material)(**{**assoc.material.__dict__, "psi": 30.0})
-    assert assoc.start_variants == ()
-    assert _start_detour(newton, assoc, w0, st0, 0.2, 0.0, None) is None
+    assert assoc.start_paths == ()
+
+
+class _Stage:
+    """One stage of a fake start path: R = w - a, which Newton solves only from
+    a predictor within ``reach`` of the answer a (further away: a non-finite
+    residual, as a 2D stage that diverges)."""
+
+    ndofs, weight, prescribed_dofs = 1, np.ones(1), np.zeros(0, dtype=int)
+
+    def __init__(self, a, reach):
+        self.a, self.reach = a, reach
+
+    def prescribed(self, u1):
+        return np.zeros(0)
+
+    def evaluate(self, w, state, load):
+        r = w - self.a
+        return (r if abs(r[0]) <= self.reach else np.full(1, np.nan)), None, {}
+
+    def correction(self, K, R, dwb):
+        return -R
+
+    def equations(self, R):
+        return R
+
+
+class _Walked(_Stage):
+    """A model whose one start path moves the answer from 0 (s = 1) to its own,
+    10 (s = 0), logging the s of every stage it hands out."""
+
+    def __init__(self, reach):
+        super().__init__(10.0, reach)
+        self.asked = []
+
+        def path(s):
+            self.asked.append(s)
+            return self if s == 0.0 else _Stage(10.0 * (1.0 - s), reach)
+        self.start_paths = ((path, 0.5),)
+
+
+def test_start_walk_halves_a_step_that_fails():
+    """Steps of half the path move the answer by 5, beyond the stages' reach of
+    2: the walk halves them to an eighth (1.25) and goes on in eighths to the
+    model's own solve. With a reach that would need steps below START_MIN_STEP
+    it gives up, and the model's solve from the last answer reached fails."""
+    from fem_hopper.errors import DivergedError
+    from fem_hopper.increments import START_MIN_STEP, Newton, _start_walk
+    model = _Walked(2.0)
+    w, _, _, res, _ = _start_walk(Newton(model, 1e-10, 5), model, np.zeros(1), {}, 1.0,
+                                  0.0, np.zeros(1), 10)
+    assert w[0] == 10.0 and res == 0.0
+    assert model.asked == [1.0, 0.5, 0.75] + [1.0 - k / 8 for k in range(1, 8)]
+    # (the model's own solve, s = 0, is the driver's Newton on the model itself)
+    far = _Walked(10.0 * START_MIN_STEP / 2)
+    with pytest.raises(DivergedError):
+        _start_walk(Newton(far, 1e-10, 5), far, np.zeros(1), {}, 1.0, 0.0, np.zeros(1), 10)
+    assert far.asked == [1.0, 0.5, 0.75, 0.875, 0.9375]
 
 
 def test_filling_is_self_similar_with_the_load_scaled_cohesion():
@@ -328,15 +386,14 @@ def test_a_failing_first_increment_is_not_cut_back():
     residuals (to round-off; bar 1e-6 on residuals whose tail is ~1e-11). So
     halving it cannot help, and the driver stops after one attempt."""
     from fem_hopper.errors import SolverError
-    from fem_hopper.increments import Newton, _start_detour
+    from fem_hopper.increments import Newton, _start_walk
     fe = WedgeFE(wedge_case(), h=0.3)
     assert fe.self_similar_start
     newton = Newton(fe, 1e-10, 25)
     w0, st0 = np.zeros(fe.ndofs), fe.initial_state()
     runs = []
     for load in (0.2, 0.1):
-        guess = _start_detour(newton, fe, w0, st0, load, 0.0, None)
-        runs.append(newton.solve(w0, st0, load, 0.0, predictor=guess))
+        runs.append(_start_walk(newton, fe, w0, st0, load, 0.0, None, 50))
     (w2, _, its2, _, res2), (w1, _, its1, _, res1) = runs
     assert its1 == its2
     assert np.abs(np.array(res1[:-1]) - np.array(res2[:-1])).max() <= 1e-6 * max(res1)
@@ -357,7 +414,9 @@ def test_a_failing_first_increment_is_not_cut_back():
         with pytest.raises(SolverError, match="self-similar"):
             for _ in run_case(case, fe):
                 pass
-    assert calls == [0.2]
+    # only at load 0.2: the model's own solve is tried by both walks (the second
+    # halving the detour's steps), never at a cut-back load
+    assert calls and set(calls) == {0.2}
     # with a real cohesion the problem does not scale, and cut-backs are tried
     assert not WedgeFE(case_from_dict({**case.raw, "material": {
         **case.raw["material"], "c": 0.01}}), h=0.3).self_similar_start

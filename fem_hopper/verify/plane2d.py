@@ -20,8 +20,8 @@ from skfem import ElementTriP2, ElementVector, FacetBasis, LinearForm, MeshTri
 
 from ..case import case_from_dict
 from ..errors import DivergedError
-from ..increments import Newton, sparse_correction
 from ..material.mohr_coulomb import MohrCoulomb
+from ..newton import Newton, sparse_correction
 from ..run import model_for, run
 from ..wedge.assembly import XX, ZZ, PlaneStrainFE
 from .common import observed_order

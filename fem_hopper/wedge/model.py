@@ -269,39 +269,47 @@ class WedgeFE(WedgeWalls, WedgeBranch, WedgeStates, PlaneStrainFE):
     def prescribed(self, u1):
         return u1 * self.coef
 
-    # the detour into the first increment: (fraction of the way from psi to phi,
-    # factor on the regularising cohesion) of each preliminary solve. The first
-    # stage, associated flow with 10x the cohesion, is what let the first filling
-    # increment on 8k triangles converge (10 iterations; without it that stage
-    # already failed)
-    START_DETOUR = ((1.0, 10.0), (1.0, 1.0), (0.5, 1.0))
+    # the detour into the first increment starts from associated flow with this
+    # factor on the regularising cohesion: what let the first filling increment
+    # on 8k triangles converge (10 iterations; without it that stage already
+    # failed)
+    START_COHESION = 10.0
 
     @property
-    def start_variants(self):
-        """Models of the same increment along ``START_DETOUR``, for the driver.
+    def start_paths(self):
+        """The detour into the first increment: ((path, first step), ...), for the driver.
 
         With non-associated flow (psi < phi) plain Newton wanders on fine meshes
         in the first increment, while with associated flow it converges. So the
-        driver solves the first increment, from the virgin state, with these
-        copies in turn: psi = phi with 10x the regularising cohesion, psi = phi,
-        then psi halfway, each from the last; the result is the predictor of the
-        real (psi) solve, which alone defines the new state
-        (:func:`fem_hopper.increments._start_detour`). Empty when elastic or
-        already associated. (Using the detour on every retried increment as well
-        was tried: it made a mu = phi run with the regularised wall law fail.)
+        driver solves the first increment, from the virgin state, along these
+        paths of model copies, each ``path(s)`` walked from s = 1 to s = 0 (each
+        from the last answer, :func:`fem_hopper.increments._start_detour`):
+        associated flow with START_COHESION times the regularising cohesion, then
+        with the model's, in one step; then psi from phi down to the model's, in
+        steps of half the way that the driver halves where one fails. The last
+        answer is the predictor of the real (psi) solve, which alone defines the
+        new state. Empty when elastic or already associated. (Using the detour on
+        every retried increment as well was tried: it made a mu = phi run with
+        the regularised wall law fail.)
         """
         mat = self.material
         if not self.case.plasticity or mat.psi >= mat.phi:
             return ()
-        return tuple(self._variant(replace(mat, psi=mat.psi + towards_phi * (mat.phi - mat.psi)),
-                                   self.cohesion * c_factor)
-                     for towards_phi, c_factor in self.START_DETOUR)
 
-    def _variant(self, material, cohesion):
-        """A shallow copy with another material and regularising cohesion (the
-        mesh, maps and factorisations are shared, read only)."""
+        def associated(s):
+            return self._variant(mat.phi, 1.0 + s * (self.START_COHESION - 1.0))
+
+        def dilatant(s):
+            return self if s == 0.0 else self._variant(mat.psi + s * (mat.phi - mat.psi))
+
+        return ((associated, 1.0), (dilatant, 0.5))
+
+    def _variant(self, psi, c_factor=1.0):
+        """A shallow copy with another psi and a factor on the regularising cohesion
+        (the mesh, maps and factorisations are shared, read only)."""
         other = copy.copy(self)
-        other.material, other.cohesion = material, cohesion
+        other.material = replace(self.material, psi=psi)
+        other.cohesion = self.cohesion * c_factor
         return other
 
     def commit(self, trial, u1):
