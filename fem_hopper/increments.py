@@ -342,11 +342,14 @@ def run_increments(model, targets, tolerance, max_iterations, max_cutbacks,
                 cuts += 1
                 ds *= 0.5
                 if step == 0 and _self_similar(model):
+                    walked = (f", and the start detour's steps were halved down to "
+                              f"{START_MIN_STEP:g} of the way"
+                              if getattr(model, "start_paths", ()) else "")
                     raise SolverError(
                         f"first increment to load {new_load:.6g} failed: {exc}; it starts "
                         "from the virgin state of a self-similar problem, so a smaller "
                         "increment repeats the same iterations scaled and cut-backs "
-                        "were not tried", where="step 1, from the virgin state",
+                        f"were not tried{walked}", where="step 1, from the virgin state",
                         kind="solver") from None
                 if cuts <= max_cutbacks:
                     continue

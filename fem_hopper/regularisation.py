@@ -1,7 +1,7 @@
 """How much the 2D discharge viscosity moves the wall loads of one run.
 
 The 2D model regularises discharge with a Duvaut-Lions viscosity (default
-``fem_hopper.wedge.model.VISCOSITY_2D``). Its effect on what a run reports is
+``fem_hopper.wedge.regularised.VISCOSITY_2D``). Its effect on what a run reports is
 measured the way issue 15 asks: the same case run again with half of it, and the
 largest change of a wall segment's normal force (``wall_forces``, 10 segments,
 ``N_bar`` compression positive, per gamma z1^2) over the states both runs

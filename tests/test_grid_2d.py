@@ -18,7 +18,7 @@ from conftest import ROOT
 
 from fem_hopper.case import case_from_dict
 from fem_hopper.run import model_for, run
-from fem_hopper.wedge import model as wedge
+from fem_hopper.wedge import regularised as wedge
 
 sys.path.insert(0, str(ROOT / "verification"))
 import grid_2d

@@ -411,7 +411,7 @@ def test_a_failing_first_increment_is_not_cut_back():
 
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(Newton, "solve", counted)
-        with pytest.raises(SolverError, match="self-similar"):
+        with pytest.raises(SolverError, match="self-similar.*halved down to 0.0625 of the way"):
             for _ in run_case(case, fe):
                 pass
     # only at load 0.2: the model's own solve is tried by both walks (the second

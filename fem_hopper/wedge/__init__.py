@@ -3,7 +3,7 @@
 Lives here: the triangular wedge mesh generator and reader (:mod:`.mesh`), the
 plane-strain P2 assembly with the tensor return map (:mod:`.assembly`), the
 wedge model that answers the Newton driver (:mod:`.model`: constraints, outlet,
-regularisations, start variants, what it refuses), its walls (:mod:`.walls`:
+what it refuses), its regularisations and start detour (:mod:`.regularised`), its walls (:mod:`.walls`:
 friction, unilateral contact, the wall pressure), its linear solves (:mod:`.linear`:
 the reduced tangent on a fixed pattern, SuperLU, and MKL Pardiso from the optional
 ``fast`` extra), what it reports of a converged state (:mod:`.states`) and its

@@ -1,0 +1,166 @@
+"""The 2D model's regularisations and its way into the first increment.
+
+A mixin of :class:`fem_hopper.wedge.model.WedgeFE`: the regularising cohesion
+that grows with the gravity factor and the filling apex tangent
+(``material_at``), the Duvaut-Lions viscosity of discharge (``material_for``),
+the start detour from associated flow (``start_paths``), and what
+``summary.json`` says of them (``summary_fields``). It needs the model's
+``case``, ``material``, ``cohesion``, ``cohesion_scales``, ``apex_filling``,
+``viscosity``, ``coef`` and ``prescribed_dofs``. **Compression positive.**
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import replace
+
+# Duvaut-Lions relaxation length (u1_bar) of discharge when the case does not set
+# [solver] viscosity_2d. Rate independent, a cohesionless discharge with psi = 0 has
+# no unique incremental solution once a mechanism forms (Newton chatters at
+# relative residuals of 1e-8 and the increment is cut back to nothing): 21 of the 48
+# default-mesh rows of verification/grid_2d.py stopped, between u1_bar 3.75 and 57.6.
+# With 0.004 every row of the grid that finishes filling discharges to the end.
+# Filling has no outlet motion and stays rate independent; viscosity_2d = 0
+# restores the rate-independent discharge.
+VISCOSITY_2D = 4e-3
+# Halving it, on the same grid (``--half``): the largest change of a wall segment
+# force over the run's peak wall force, and how many of the rows with a half run
+# stay within the 1 % criterion (verification/grid_2d.csv, column
+# half_segment_over_peak_wall_force; tests/test_grid_2d.py keeps both equal to it)
+MEASURED_HALF_VISCOSITY_EFFECT = 0.03607
+MEASURED_ROWS_WITHIN_CRITERION = (41, 55)
+
+
+class WedgeRegularised:
+    """material_at, material_for, start_paths, summary_fields, failure_hint."""
+
+    # the detour into the first increment starts from associated flow with this
+    # factor on the regularising cohesion: what let the first filling increment
+    # on 8k triangles converge (10 iterations; without it that stage already
+    # failed)
+    START_COHESION = 10.0
+
+    @property
+    def start_paths(self):
+        """The detour into the first increment: ((path, first step), ...), for the driver.
+
+        With non-associated flow (psi < phi) plain Newton wanders on fine meshes
+        in the first increment, while with associated flow it converges. So the
+        driver solves the first increment, from the virgin state, along these
+        paths of model copies, each ``path(s)`` walked from s = 1 to s = 0 (each
+        from the last answer, :func:`fem_hopper.increments._start_walk`):
+        associated flow with START_COHESION times the regularising cohesion, then
+        with the model's, in one step; then psi from phi down to the model's, in
+        steps of half the way that the driver halves where one fails (only
+        where the fixed steps fail). The last stage is the model's own solve,
+        which alone defines the new state. Empty when elastic or already
+        associated. (Using the detour on every retried increment as well was
+        tried: it made a mu = phi run with the regularised wall law fail.)
+        """
+        mat = self.material
+        if not self.case.plasticity or mat.psi >= mat.phi:
+            return ()
+
+        def associated(s):
+            return self._variant(mat.phi, 1.0 + s * (self.START_COHESION - 1.0))
+
+        def dilatant(s):
+            return self if s == 0.0 else self._variant(mat.psi + s * (mat.phi - mat.psi))
+
+        return ((associated, 1.0), (dilatant, 0.5))
+
+    def _variant(self, psi, c_factor=1.0):
+        """A shallow copy with another psi and a factor on the regularising cohesion
+        (the mesh, maps and factorisations are shared, read only)."""
+        other = copy.copy(self)
+        other.material = replace(self.material, psi=psi)
+        other.cohesion = self.cohesion * c_factor
+        return other
+
+    def summary_fields(self):
+        """Model settings for summary.json: the regularisations it used.
+
+        ``regularisation`` states the discharge viscosity, where it came from and
+        its measured effect: this run's own when ``fem-hopper run
+        --check-regularisation`` measured it (the caller adds it), else the
+        largest found on the shipped grid, named as such.
+        """
+        given = self.case.viscosity_2d is not None
+        reg = {"viscosity_2d": self.viscosity,
+               "viscosity_2d_source": "case [solver]" if given else "model default",
+               "rate_independent": self.viscosity == 0 or not self.case.plasticity,
+               "applies_to": "discharge only (filling has no outlet motion)"}
+        if self.viscosity > 0 and self.case.plasticity:
+            within, rows = MEASURED_ROWS_WITHIN_CRITERION
+            reg["half_value_effect_on_grid"] = {
+                "segment_change_over_peak_wall_force": MEASURED_HALF_VISCOSITY_EFFECT,
+                "criterion": 0.01,
+                "rows_within_criterion": f"{within} of {rows}",
+                "measured_by": "verification/grid_2d.py --half (verification/grid_2d.csv)",
+                "note": "the grid's largest, not this run's: fem-hopper run "
+                        "--check-regularisation measures this run's"}
+        return {"cohesion_bar_used": self.cohesion, "regularisation": reg,
+                "linear_solver": self.linear_solver_summary()}
+
+    def failure_hint(self):
+        """Advice appended to a failed run's message, or ""."""
+        c = self.case
+        if c.psi == 0 and c.plasticity and self.viscosity == 0:
+            # measured: the default viscosity completes the grid's rows that stop
+            return (" (2D with psi = 0 and viscosity_2d = 0 has no unique discharge "
+                    f"increment once a mechanism forms; the default {VISCOSITY_2D:g} "
+                    "lets it run: README, \"2D on fine meshes with psi = 0\")")
+        return ""
+
+    def material_at(self, load):
+        """The regularising cohesion grows with the gravity factor (c = load c_2d).
+
+        A cohesionless Mohr-Coulomb body under gravity alone is self-similar: the
+        state at load l is l times the state at load 1, so the filling increments
+        after the first are exact rescalings and the secant predictor lands on
+        them. A constant regularising cohesion broke that at small loads (at
+        load 0.07 it is 1.4 % of gamma l z1) and filling on 8k triangles failed
+        there; scaled with the load it keeps the self-similarity, and at the end of
+        filling (load 1, all of discharge) it is the reported cohesion_bar_used.
+        A real cohesion ([material] c > 0) is not scaled.
+
+        The apex tangent is APEX_STIFFNESS_2D of the elastic one while the gravity
+        ramps (load < 1), where whole free-surface patches sit at the apex and a
+        consistent (near-zero) apex tangent leaves Newton near-singular, and
+        APEX_STIFFNESS_2D_DISCHARGE from the end of filling on: there only a few
+        points are at the apex, and the inconsistent 1e-2 tangent slowed Newton's
+        tail to a linear rate of about 0.4 and stalled discharge increments at
+        relative residuals of 1e-8. A given [solver] apex_stiffness holds
+        throughout. The tangent does not change converged states.
+        """
+        changes = {}
+        if self.cohesion_scales:
+            changes["c"] = load * self.cohesion
+        if load < 1.0:
+            changes["apex_stiffness"] = self.apex_filling
+        return replace(self.material, **changes) if changes else self.material
+
+    def material_for(self, u, state, load):
+        """material_at(load), with the Duvaut-Lions ratio of the increment.
+
+        With the viscosity eta > 0 (``[solver] viscosity_2d``, default
+        VISCOSITY_2D) the outlet displacement is the
+        pseudo-time: q = eta/(u1 - u1_old), u1 read from u's outlet dofs and
+        u1_old from the converged state (``state["u1"]``, set by the driver).
+        Filling (no outlet motion) stays rate independent. Why: with psi = 0 on
+        fine meshes the rate-independent discharge has no unique incremental
+        solution and Newton chatters (README); the viscosity restores a
+        well-posed increment, and its stresses tend to the rate-independent ones
+        as eta -> 0 (measured in the README).
+        """
+        mat = self.material_at(load)
+        eta = self.viscosity
+        if eta <= 0 or not self.case.plasticity:
+            return mat
+        du = self.outlet_u1(u) - state.get("u1", 0.0)
+        return replace(mat, viscous_ratio=eta / du) if du > 0 else mat
+
+    def outlet_u1(self, u):
+        """u1 of a displacement field, from its prescribed outlet dofs."""
+        c = self.coef
+        return float(c @ u[self.prescribed_dofs] / (c @ c))
