@@ -363,6 +363,29 @@ def test_start_walk_halves_a_step_that_fails():
     assert far.asked == [1.0, 0.5, 0.75, 0.875, 0.9375]
 
 
+def test_the_start_walk_fills_where_the_fixed_detour_fails():
+    """A case tuned on nothing (theta_w 20, mu 15 full, phi 38, N 8, psi 0, 1652
+    triangles): with the fixed detour (psi = phi, then halfway, then the model) the
+    first increment fails; with its steps halved where one fails it converges, to
+    the solver's tolerance (the model's own solve decides it)."""
+    from fem_hopper.errors import DivergedError
+    from fem_hopper.increments import _start_walk
+    from fem_hopper.newton import Newton
+    case = case_from_dict({
+        "hopper": {"theta_w": 20.0, "wall_friction": 15.0, "z1": 1.0, "z2": 8.0},
+        "material": {"E": 1.0, "nu": 0.3, "phi": 38.0, "psi": 0.0, "c": 0.0, "gamma": 1.0},
+        "discharge": {"u1_bar_max": 1.0, "steps": 1}, "model": {"kind": "2d"}})
+    fe = WedgeFE(case, h=0.12)
+    assert fe.mesh.t.shape[1] == 1652 and fe.self_similar_start
+    w0, st0 = np.zeros(fe.ndofs), fe.initial_state()
+    with pytest.raises(DivergedError):
+        _start_walk(Newton(fe, case.tolerance, case.max_iterations), fe, w0, st0, 0.2, 0.0,
+                    None, 2 * case.max_iterations, halve=False)
+    w, _, _, res, _ = _start_walk(Newton(fe, case.tolerance, case.max_iterations), fe,
+                                  w0, st0, 0.2, 0.0, None, 2 * case.max_iterations)
+    assert res <= case.tolerance and np.abs(w).max() > 0
+
+
 def test_filling_is_self_similar_with_the_load_scaled_cohesion():
     """A cohesionless body under gravity alone scales with the load, and the
     regularising cohesion grows with it (WedgeFE.material_at): w(l)/l is the same at
