@@ -12,8 +12,8 @@ Layout (each room may import only the rooms above it in this list, and its own):
   progress on stderr (a bar on a terminal);
 * ``case``, ``newton``: a validated case file; Newton's method on one increment;
 * ``theory/``, ``increments``, ``model1d``, ``wedge/``, ``fe_key_results``: the
-  closed-form references, the driver over the increments, the 1D and the 2D model, the key
-  results of a 1D run;
+  closed-form references, the driver over the increments, the 1D and the 2D model,
+  the key results of a 1D run;
 * ``run``, ``wall_forces``: wires a case to its model and runs it; the segment
   forces on the wall of a State;
 * ``output``, ``plots``, ``regularisation``: the files of a run; the measured

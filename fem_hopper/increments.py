@@ -62,6 +62,7 @@ from .state import Increment, State
 
 __all__ = ["Newton", "Target", "loading_programme", "run_increments", "sparse_correction"]
 
+
 @dataclass(frozen=True)
 class Target:
     load: float
@@ -177,10 +178,10 @@ def _start_walk(newton, model, w0, state0, load, u1, guess, max_iterations, halv
 
     First the walk in the paths' own steps, as the fixed detour that preceded
     it (psi = phi with 10x the cohesion, psi = phi, psi halfway, the model):
-    when a stage fails, the model's solve starts from ``guess``. Only if the model's solve then fails, and with ``halve``,
-    the walk goes again (reusing the stages solved) and halves a step that
-    fails, down to ``START_MIN_STEP``, going on from the last stage that
-    converged. So every run that entered the first increment before enters it
+    when a stage fails, the model's solve starts from ``guess``. Only if the
+    model's solve then fails, and with ``halve``, the walk goes again (reusing
+    every solve made) and halves a step that fails, down to
+    ``START_MIN_STEP``, going on from the last stage that converged. So every run that entered the first increment before enters it
     with the same solves and keeps its digits. The driver halves only for a
     self-similar model, whose first increment cannot be cut back: in a problem
     that does not scale (the regularised wall law, a real cohesion) the
@@ -194,56 +195,60 @@ def _start_walk(newton, model, w0, state0, load, u1, guess, max_iterations, halv
         From the model's own solve.
     """
     paths = getattr(model, "start_paths", ())
-
-    def real(w):
-        return newton.solve(w0, state0, load, u1, predictor=w, max_iterations=max_iterations)
-
     if not paths:
-        return real(guess)
+        return newton.solve(w0, state0, load, u1, predictor=guess,
+                            max_iterations=max_iterations)
     last = len(paths) - 1
-    done = {}   # (path, from s, to s): answer or DivergedError, for the second walk
+    # every solve's answer or DivergedError, so that the second walk repeats none
+    # of the first's: a stage by (path, from s, to s), the model's own solve by
+    # the stage whose answer it starts from ("guess" for the driver's guess)
+    done = {}
+
+    def cached(key, solve):
+        if key not in done:
+            try:
+                done[key] = solve()
+            except DivergedError as exc:
+                done[key] = exc
+        return done[key]
+
+    def real(key, w):
+        return cached(("model", key), lambda: newton.solve(
+            w0, state0, load, u1, predictor=w, max_iterations=max_iterations))
 
     def stage(k, s_from, s_to, w):
-        if (k, s_from, s_to) not in done:
-            try:
-                done[k, s_from, s_to] = real(w) if (k, s_to) == (last, 0.0) else Newton(
-                    paths[k][0](s_to), newton.tol, newton.max_iterations).solve(
-                    w0, state0, load, u1, predictor=w)[0]
-            except DivergedError as exc:
-                done[k, s_from, s_to] = exc
-        return done[k, s_from, s_to]
+        return cached((k, s_from, s_to), lambda: Newton(
+            paths[k][0](s_to), newton.tol, newton.max_iterations).solve(
+            w0, state0, load, u1, predictor=w)[0])
 
     def walk(halving):
         w = stage(0, None, 1.0, guess)
         if isinstance(w, DivergedError):
-            return real(guess)
+            return real("guess", guess)
         for k, (_, ds) in enumerate(paths):
             s = 1.0
-            while True:
+            while s > 0.0:
                 s_to = max(0.0, s - ds)
-                out = stage(k, s, s_to, w)
                 final = (k, s_to) == (last, 0.0)
+                out = real((k, s), w) if final else stage(k, s, s_to, w)
                 if not isinstance(out, DivergedError):
                     if final:
                         return out
                     w, s = out, s_to
-                    if s == 0.0:
-                        break
                     continue
                 ds *= 0.5
                 if halving and ds >= START_MIN_STEP:
                     continue
-                if final:
-                    raise out
-                return real(w if halving else guess)
-        return real(w)
+                # given up: the model's solve from the last answer (the failure
+                # itself when that was the step that failed), or from the guess
+                return real((k, s), w) if final or halving else real("guess", guess)
 
-    try:
-        return walk(False)
-    except DivergedError:
-        if not halve:
-            raise
-    return walk(True)
+    out = walk(False)
+    if isinstance(out, DivergedError) and halve:
+        out = walk(True)
+    if isinstance(out, DivergedError):
+        raise out
+    return out
 
 
 def _towards(start, target, frac):

@@ -437,9 +437,9 @@ def test_a_failing_first_increment_is_not_cut_back():
         with pytest.raises(SolverError, match="self-similar.*halved down to 0.0625 of the way"):
             for _ in run_case(case, fe):
                 pass
-    # only at load 0.2: the model's own solve is tried by both walks (the second
-    # halving the detour's steps), never at a cut-back load
-    assert calls and set(calls) == {0.2}
+    # once, at load 0.2: never at a cut-back load, and the second walk (halving the
+    # detour's steps) reuses the first's failed solves instead of repeating them
+    assert calls == [0.2]
     # with a real cohesion the problem does not scale, and cut-backs are tried
     assert not WedgeFE(case_from_dict({**case.raw, "material": {
         **case.raw["material"], "c": 0.01}}), h=0.3).self_similar_start

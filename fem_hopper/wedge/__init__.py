@@ -3,11 +3,11 @@
 Lives here: the triangular wedge mesh generator and reader (:mod:`.mesh`), the
 plane-strain P2 assembly with the tensor return map (:mod:`.assembly`), the
 wedge model that answers the Newton driver (:mod:`.model`: constraints, outlet,
-what it refuses), its regularisations and start detour (:mod:`.regularised`), its walls (:mod:`.walls`:
-friction, unilateral contact, the wall pressure), its linear solves (:mod:`.linear`:
-the reduced tangent on a fixed pattern, SuperLU, and MKL Pardiso from the optional
-``fast`` extra), what it reports of a converged state (:mod:`.states`) and its
-branch switch at bifurcations (:mod:`.branch`).
+what it refuses), its regularisations and start detour (:mod:`.regularised`), its
+walls (:mod:`.walls`: friction, unilateral contact, the wall pressure), its linear
+solves (:mod:`.linear`: the reduced tangent on a fixed pattern, SuperLU, and MKL
+Pardiso from the optional ``fast`` extra), what it reports of a converged state
+(:mod:`.states`) and its branch switch at bifurcations (:mod:`.branch`).
 Normalised units, compression positive.
 
 May import: :mod:`fem_hopper.errors`, :mod:`fem_hopper.state`,

@@ -257,6 +257,13 @@ class WedgeFE(WedgeRegularised, WedgeWalls, WedgeBranch, WedgeStates, PlaneStrai
         viscous regularisation (``material_for`` reads it)."""
         return {"eps_p": trial["eps_p"], "region": trial["region"], "u1": u1}
 
+    def summary_fields(self):
+        """Model settings for summary.json: the regularising cohesion, the
+        regularisations (:meth:`regularisation_summary`) and the linear solver."""
+        return {"cohesion_bar_used": self.cohesion,
+                "regularisation": self.regularisation_summary(),
+                "linear_solver": self.linear_solver_summary()}
+
     def evaluate(self, u, state, load):
         """R and K with the wall friction folded into the wall nodes' tangential rows.
 

@@ -4,7 +4,7 @@ A mixin of :class:`fem_hopper.wedge.model.WedgeFE`: the regularising cohesion
 that grows with the gravity factor and the filling apex tangent
 (``material_at``), the Duvaut-Lions viscosity of discharge (``material_for``),
 the start detour from associated flow (``start_paths``), and what
-``summary.json`` says of them (``summary_fields``). It needs the model's
+``summary.json`` says of them (``regularisation_summary``). It needs the model's
 ``case``, ``material``, ``cohesion``, ``cohesion_scales``, ``apex_filling``,
 ``viscosity``, ``coef`` and ``prescribed_dofs``. **Compression positive.**
 """
@@ -32,7 +32,7 @@ MEASURED_ROWS_WITHIN_CRITERION = (41, 55)
 
 
 class WedgeRegularised:
-    """material_at, material_for, start_paths, summary_fields, failure_hint."""
+    """material_at, material_for, start_paths, regularisation_summary, failure_hint."""
 
     # the detour into the first increment starts from associated flow with this
     # factor on the regularising cohesion: what let the first filling increment
@@ -77,14 +77,11 @@ class WedgeRegularised:
         other.cohesion = self.cohesion * c_factor
         return other
 
-    def summary_fields(self):
-        """Model settings for summary.json: the regularisations it used.
-
-        ``regularisation`` states the discharge viscosity, where it came from and
-        its measured effect: this run's own when ``fem-hopper run
+    def regularisation_summary(self):
+        """summary.json's ``regularisation``: the discharge viscosity, where it came
+        from and its measured effect: this run's own when ``fem-hopper run
         --check-regularisation`` measured it (the caller adds it), else the
-        largest found on the shipped grid, named as such.
-        """
+        largest found on the shipped grid, named as such."""
         given = self.case.viscosity_2d is not None
         reg = {"viscosity_2d": self.viscosity,
                "viscosity_2d_source": "case [solver]" if given else "model default",
@@ -99,8 +96,7 @@ class WedgeRegularised:
                 "measured_by": "verification/grid_2d.py --half (verification/grid_2d.csv)",
                 "note": "the grid's largest, not this run's: fem-hopper run "
                         "--check-regularisation measures this run's"}
-        return {"cohesion_bar_used": self.cohesion, "regularisation": reg,
-                "linear_solver": self.linear_solver_summary()}
+        return reg
 
     def failure_hint(self):
         """Advice appended to a failed run's message, or ""."""
