@@ -26,9 +26,12 @@ Example
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import pickle
+import signal
+import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -107,17 +110,19 @@ def run_to_folder(case: Case, out, model=None, on_state: Callable | None = None,
     try:
         for state, recorded, cuts in run(case, model, resume=resume and resume["driver"],
                                          checkpoint=None if kind == "theory" else save):
-            writer.add(state, recorded, cuts)
-            if fe_results is not None:
-                fe_results.add(state)
-            if check:
-                forces[round(state.u1_bar, 9)] = segment_normal_forces(case, state)
-            if math.isfinite(state.branch_eigenvalue):
-                switches.append({"u1_bar": state.u1_bar, "eigenvalue": state.branch_eigenvalue})
-            if not state.contact_settled:
-                unsettled.append(state.u1_bar)
-            if on_state is not None:
-                on_state(state)
+            with _interrupt_deferred():
+                writer.add(state, recorded, cuts)
+                if fe_results is not None:
+                    fe_results.add(state)
+                if check:
+                    forces[round(state.u1_bar, 9)] = segment_normal_forces(case, state)
+                if math.isfinite(state.branch_eigenvalue):
+                    switches.append({"u1_bar": state.u1_bar,
+                                     "eigenvalue": state.branch_eigenvalue})
+                if not state.contact_settled:
+                    unsettled.append(state.u1_bar)
+                if on_state is not None:
+                    on_state(state)
     except SolverError as exc:
         status, reason, where, code, stopped_on = "failed", str(exc), exc.where, 1, exc.kind
     except KeyboardInterrupt:
@@ -142,6 +147,26 @@ def run_to_folder(case: Case, out, model=None, on_state: Callable | None = None,
         for name in (CHECKPOINT, RECORDED):
             (out / name).unlink(missing_ok=True)
     return Outcome(status, reason, where, code, summary, writer, hint, model)
+
+
+@contextlib.contextmanager
+def _interrupt_deferred():
+    """Hold a Ctrl-C that comes while an increment is being written until it is
+    written whole: landing between its history row and the writer's ``last`` (or
+    half way through its profile rows) it left summary.json's last converged
+    increment unrecorded while the writer had recorded the one before."""
+    if (threading.current_thread() is not threading.main_thread()
+            or signal.getsignal(signal.SIGINT) is not signal.default_int_handler):
+        yield
+        return
+    caught = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: caught.append(signum))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if caught:
+        raise KeyboardInterrupt
 
 
 # the driver's position and the writer's, after the last converged increment; the

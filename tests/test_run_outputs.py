@@ -140,3 +140,40 @@ def test_ctrl_c_keeps_finished_increments(case_file, tmp_path):
     vtus = sorted((out / "fields").glob("state_*.vtu"))
     assert len(vtus) == len(summary["recorded_u1_bar"]) >= 2
     assert (out / f"state_{len(vtus) - 1:04d}.png").stat().st_size > 1000
+
+
+def test_ctrl_c_inside_the_writing_of_an_increment_waits_for_it(case_file, tmp_path,
+                                                              monkeypatch):
+    # a Ctrl-C delivered between an increment's history row and the writer taking it as
+    # its last left summary.json with a last converged increment newer than the last
+    # recorded one (CI saw 1.275 against 1.2); the subprocess test above hits that window
+    # only by chance, so here the signal is sent from inside the history row's writing
+    import fem_hopper.output as output
+    from fem_hopper.case import load_case
+    from fem_hopper.session import run_to_folder
+
+    case = load_case(case_file(discharge={"u1_bar_max": 12.0, "steps": 24}, model={"elements": 40}))
+    armed, fmt = [], output._fmt
+
+    def fmt_then_interrupt(x):
+        if armed and armed.pop():
+            signal.raise_signal(signal.SIGINT)
+        return fmt(x)
+
+    def arm(state):
+        if state.u1_bar > 0 and state.step == 12:
+            armed.append(True)
+
+    monkeypatch.setattr(output, "_fmt", fmt_then_interrupt)
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        (tmp_path / "out").mkdir()
+        outcome = run_to_folder(case, tmp_path / "out", on_state=arm, plots=False)
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    assert outcome.status == "interrupted" and outcome.code == 130
+    summary, rows = outcome.summary, read_csv(tmp_path / "out" / "history.csv")
+    # the interrupted increment is written whole: its row, and it is the one recorded last
+    assert summary["last_converged"]["step"] == int(rows[-1]["step"]) == 13
+    assert summary["last_converged_recorded"] is True
+    assert summary["recorded_u1_bar"][-1] == summary["last_converged"]["u1_bar"]
