@@ -11,6 +11,8 @@ Layout (each room may import only the rooms above it in this list, and its own):
   State every model yields, the constitutive law, transitions read off FE samples,
   progress on stderr (a bar on a terminal);
 * ``case``, ``newton``: a validated case file; Newton's method on one increment;
+* ``walks``: the walks to an increment that Newton cannot reach from its predictor
+  (the first one from associated flow; the driver's last resort along a viscosity);
 * ``theory/``, ``increments``, ``model1d``, ``wedge/``, ``fe_key_results``: the
   closed-form references, the driver over the increments, the 1D and the 2D model,
   the key results of a 1D run;

@@ -15,13 +15,16 @@ of load targets (gravity factor, u1_bar), halving an increment that fails up to
 ``max_cutbacks`` times and then continuing with the requested increments. When
 the halvings are used up, a model with ``branch_predictors`` gets one more try: a
 branch switch at a bifurcation (:func:`_branch_switch`); the State it yields
-carries the critical eigenvalue in ``branch_eigenvalue``. A model whose
+carries the critical eigenvalue in ``branch_eigenvalue``. Failing that, a model
+with ``viscous_paths`` gets the failed step solved along a viscosity walk
+(:func:`fem_hopper.walks.viscous_walk`; its State has ``viscous_walk`` set), and
+the steps grow again after it (:func:`_after_cutbacks`). A model whose
 ``self_similar_start`` is true gets no cut-backs of its first increment
-(:func:`_self_similar`). A model may offer ``start_paths``: families of models
+(:func:`_self_similar`), only the walk. A model may offer ``start_paths``: families of models
 of the same problem (the 2D one from associated flow to its own psi, say) that
 the first increment is solved along, each stage from the last, the last stage
-the model's own solve (:func:`_start_walk`); the driver does the solving, the
-model only hands over the paths. A model with ``contact_update`` (the 2D wall's
+the model's own solve (:func:`fem_hopper.walks.start_walk`); the driver does
+the solving, the model only hands over the paths. A model with ``contact_update`` (the 2D wall's
 unilateral contact) is asked after each converged solve whether its active set
 changes, and the increment is solved again with the model it returns
 (:func:`_contact`). ``checkpoint`` and ``resume`` save and restore the driver's
@@ -59,6 +62,7 @@ import numpy as np
 from .errors import DivergedError, SolverError
 from .newton import Newton, sparse_correction
 from .state import Increment, State
+from .walks import START_MIN_STEP, start_walk, viscous_walk
 
 __all__ = ["Newton", "Target", "loading_programme", "run_increments", "sparse_correction"]
 
@@ -114,34 +118,43 @@ CONTACT_CUTBACKS = 3
 
 
 def _contact(newton, model, w, state, load, u1, solved):
-    """(model, newton, solution, settled, wanted) after the model's contact active set.
+    """(model, newton, solution, settled, wanted, q) after the model's contact active set.
 
     A model with ``contact_update`` (the 2D wall: Signorini contact) is asked,
     after each converged solve, whether the solution releases or re-contacts a
     node; if so the increment is solved again from the same start with the
     model it returns (predictor: the last solution, projected onto its
-    contact), up to CONTACT_PASSES times. A re-solve that fails, or a set that
-    has not settled by then, keeps the last converged model and solution: a
+    contact), up to CONTACT_PASSES times; a re-solve that fails is tried once more
+    along the set's viscosity walk (:func:`fem_hopper.walks.viscous_walk`), and q
+    is then the walk's ratio (None without a walk). A re-solve that fails, or a
+    set that has not settled by then, keeps the last converged model and
+    solution: a
     node that flips every pass stays as it was. ``wanted`` is the model whose
     re-solve failed (None otherwise): the driver may retry a smaller increment
     with it.
     """
     if not hasattr(model, "contact_update"):
-        return model, newton, solved, True, None
+        return model, newton, solved, True, None, None
+    walk_q = None
     for _ in range(CONTACT_PASSES):
         other = model.contact_update(solved[0], solved[1], load)
         if other is None:
-            return model, newton, solved, True, None
+            return model, newton, solved, True, None, walk_q
         trial_newton = Newton(other, newton.tol, newton.max_iterations)
         try:
             again = trial_newton.solve(w, state, load, u1,
                                        predictor=other.contact_project(solved[0]))
-        except DivergedError:
-            return model, newton, solved, False, other
+        except DivergedError as exc:
+            # the set's own increment along the viscosity walk
+            walked = viscous_walk(trial_newton, other, w, state, load, u1, exc)
+            if walked is None:
+                return model, newton, solved, False, other, walk_q
+            again, walk_q = walked[0], max(walk_q or 0.0, walked[1])
         model, newton = other, trial_newton
         solved = (again[0], again[1], solved[2] + again[2], again[3],
                   list(solved[4]) + list(again[4]))
-    return model, newton, solved, model.contact_update(solved[0], solved[1], load) is None, None
+    settled = model.contact_update(solved[0], solved[1], load) is None
+    return model, newton, solved, settled, None, walk_q
 
 
 def _self_similar(model):
@@ -154,101 +167,6 @@ def _self_similar(model):
     ``max_cutbacks`` solves (10 minutes on 8k triangles) to learn nothing.
     """
     return bool(getattr(model, "self_similar_start", False))
-
-
-# the start detour's walks: the smallest step (a fraction of a path) that a
-# failing step is halved down to. Steps of half the way from psi = phi (40 -> 20
-# -> 0) failed on 8k triangles (grid row h/4 30/10/40/5/0, residual 0.98 at
-# psi 0) where quarter steps converged
-START_MIN_STEP = 1.0 / 16
-
-
-def _start_walk(newton, model, w0, state0, load, u1, guess, max_iterations, halve=True):
-    """The first increment, (w, trial, its, res, residuals), along the model's ``start_paths``.
-
-    ``start_paths`` is ((path, first step), ...): ``path(s)`` a model of the same
-    problem for s from 1 (easy: associated flow, say) to 0, each path's 0 the
-    next one's 1, the last one's 0 the model itself. The increment is solved at
-    the first path's s = 1, then each path is walked down to s = 0 in its steps,
-    every stage from the same converged start (w0, state0) and from the last
-    stage's answer; the last stage is the model's own solve (with
-    ``max_iterations``), which alone defines the new state. Every stage solves
-    the same one-step problem from the virgin state, so the walk changes
-    Newton's path, not the answer.
-
-    First the walk in the paths' own steps, as the fixed detour that preceded
-    it (psi = phi with 10x the cohesion, psi = phi, psi halfway, the model):
-    when a stage fails, the model's solve starts from ``guess``. Only if the
-    model's solve then fails, and with ``halve``, the walk goes again (reusing
-    every solve made) and halves a step that fails, down to
-    ``START_MIN_STEP``, going on from the last stage that converged. So every run that entered the first increment before enters it
-    with the same solves and keeps its digits. The driver halves only for a
-    self-similar model, whose first increment cannot be cut back: in a problem
-    that does not scale (the regularised wall law, a real cohesion) the
-    cut-back stays the remedy, as a smaller first step follows the loading path
-    more closely (a first increment of 0.1 reached by halving made grid row
-    30/40/40/5/0, regularised, fail at load 0.125; it fills from one of 0.0125).
-
-    Raises
-    ------
-    DivergedError
-        From the model's own solve.
-    """
-    paths = getattr(model, "start_paths", ())
-    if not paths:
-        return newton.solve(w0, state0, load, u1, predictor=guess,
-                            max_iterations=max_iterations)
-    last = len(paths) - 1
-    # every solve's answer or DivergedError, so that the second walk repeats none
-    # of the first's: a stage by (path, from s, to s), the model's own solve by
-    # the stage whose answer it starts from ("guess" for the driver's guess)
-    done = {}
-
-    def cached(key, solve):
-        if key not in done:
-            try:
-                done[key] = solve()
-            except DivergedError as exc:
-                done[key] = exc
-        return done[key]
-
-    def real(key, w):
-        return cached(("model", key), lambda: newton.solve(
-            w0, state0, load, u1, predictor=w, max_iterations=max_iterations))
-
-    def stage(k, s_from, s_to, w):
-        return cached((k, s_from, s_to), lambda: Newton(
-            paths[k][0](s_to), newton.tol, newton.max_iterations).solve(
-            w0, state0, load, u1, predictor=w)[0])
-
-    def walk(halving):
-        w = stage(0, None, 1.0, guess)
-        if isinstance(w, DivergedError):
-            return real("guess", guess)
-        for k, (_, ds) in enumerate(paths):
-            s = 1.0
-            while s > 0.0:
-                s_to = max(0.0, s - ds)
-                final = (k, s_to) == (last, 0.0)
-                out = real((k, s), w) if final else stage(k, s, s_to, w)
-                if not isinstance(out, DivergedError):
-                    if final:
-                        return out
-                    w, s = out, s_to
-                    continue
-                ds *= 0.5
-                if halving and ds >= START_MIN_STEP:
-                    continue
-                # given up: the model's solve from the last answer (the failure
-                # itself when that was the step that failed), or from the guess
-                return real((k, s), w) if final or halving else real("guess", guess)
-
-    out = walk(False)
-    if isinstance(out, DivergedError) and halve:
-        out = walk(True)
-    if isinstance(out, DivergedError):
-        raise out
-    return out
 
 
 def _towards(start, target, frac):
@@ -277,6 +195,47 @@ def _secant(w, last, dload, du1):
     if dl != 0 and du1 == 0 and du == 0:
         return w + dw * (dload / dl)
     return None
+
+
+def _after_cutbacks(newton, model, w, state, prev_state, at, start, target, done, ds, exc,
+                    max_cutbacks, max_iterations, grow, step):
+    """The last resorts of an increment whose cut-backs are used up (``ds`` already
+    halved past the step that failed, from ``at`` = (load, u1)): a branch switch
+    over BRANCH_FRACTION of the target, else the failed step along the model's
+    viscosity walk. Returns (solution, load, u1, frac, ds, eigenvalue, q): q the
+    walk's ratio (None without a walk), eigenvalue that of a branch switch (None
+    without one); None to halve a grown step again; raises SolverError when all
+    failed.
+
+    After a walk the next step is tried at the same size and the steps grow again
+    (the driver doubles them while ``grow``): the cut-backs had shrunk them
+    2^10-fold for the rest of the target (2048 filling increments to load 0.2 on
+    grid row h/2 30/30/30/15/0). A grown step whose walk fails is halved again,
+    down to the cut-backs' smallest.
+    """
+    failed_frac = min(1.0, done + 2 * ds)
+    failed = _towards(start, target, failed_frac)
+    frac = min(1.0, done + BRANCH_FRACTION)
+    new_load, new_u1 = _towards(start, target, frac)
+    found = _branch_switch(newton, model, w, state, prev_state, at[0], new_load, new_u1,
+                           max_iterations)
+    if found is not None:
+        solution, eig = found
+        return solution, new_load, new_u1, frac, BRANCH_FRACTION, eig, None
+    solved = viscous_walk(newton, model, w, state, *failed, exc)
+    if solved is None and grow and 2 * ds > 0.5 ** max_cutbacks:
+        return None
+    if solved is None:
+        walk = " and a viscosity walk" if getattr(model, "viscous_paths", ()) else ""
+        load, u1 = at
+        raise SolverError(
+            f"increment to load {failed[0]:.6g}, u1_bar {failed[1]:.6g} failed after "
+            f"{max_cutbacks} cut-backs{walk}: {exc}",
+            where=f"step {step + 1}, from u1_bar {u1:.6g} (load {load:.6g}) "
+                  f"towards u1_bar {target.u1:.6g} (load {target.load:.6g})",
+            kind="mechanism" if exc.mechanism else "solver") from None
+    solution, q = solved
+    return solution, *failed, failed_frac, 2 * ds, None, q
 
 
 def run_increments(model, targets, tolerance, max_iterations, max_cutbacks,
@@ -311,6 +270,7 @@ def run_increments(model, targets, tolerance, max_iterations, max_cutbacks,
         last = None  # (dw, dload, du1) of the last converged increment, for the predictor
         prev_state = state   # the state the last increment started from
         first, start, done, ds, cuts = 0, (0.0, 0.0), 1.0, 1.0, 0
+        grow = False
     else:
         r = resume
         w, state, load, u1, step = r["w"], r["state"], r["load"], r["u1"], r["step"]
@@ -319,13 +279,14 @@ def run_increments(model, targets, tolerance, max_iterations, max_cutbacks,
             newton = Newton(model, tolerance, max_iterations)
         last, prev_state = r["last"], r["prev_state"]
         first, start, done, ds, cuts = r["target"], r["start"], r["done"], r["ds"], r["cuts"]
-    branch = None
+        grow = r.get("grow", False)
+    branch, viscous = None, None
     contact_cuts = 0   # halvings made for the current step's contact set
     for index in range(first, len(targets)):
         target = targets[index]
         if index != first or resume is None:
             start = (load, u1)
-            done, ds, cuts = 0.0, 1.0, 0
+            done, ds, cuts, grow = 0.0, 1.0, 0, False
         while done < 1.0:
             frac = min(1.0, done + ds)
             new_load, new_u1 = _towards(start, target, frac)
@@ -337,7 +298,7 @@ def run_increments(model, targets, tolerance, max_iterations, max_cutbacks,
                     # increment, whose own solve gets twice the iterations (its
                     # start is the worst predictor, and with the 2D apex tangent
                     # its tail is linear)
-                    w_new, trial, its, res, seq = _start_walk(
+                    w_new, trial, its, res, seq = start_walk(
                         newton, model, w, state, new_load, new_u1, guess,
                         2 * max_iterations, halve=_self_similar(model))
                 else:
@@ -347,33 +308,36 @@ def run_increments(model, targets, tolerance, max_iterations, max_cutbacks,
                 cuts += 1
                 ds *= 0.5
                 if step == 0 and _self_similar(model):
-                    walked = (f", and the start detour's steps were halved down to "
-                              f"{START_MIN_STEP:g} of the way"
-                              if getattr(model, "start_paths", ()) else "")
-                    raise SolverError(
-                        f"first increment to load {new_load:.6g} failed: {exc}; it starts "
-                        "from the virgin state of a self-similar problem, so a smaller "
-                        "increment repeats the same iterations scaled and cut-backs "
-                        f"were not tried{walked}", where="step 1, from the virgin state",
-                        kind="solver") from None
-                if cuts <= max_cutbacks:
+                    solved = viscous_walk(newton, model, w, state, new_load, new_u1, exc)
+                    if solved is None:
+                        walked = (f", and the start detour's steps were halved down to "
+                                  f"{START_MIN_STEP:g} of the way"
+                                  if getattr(model, "start_paths", ()) else "")
+                        if getattr(model, "viscous_paths", ()):
+                            walked += ", and a viscosity walk did not reach it"
+                        raise SolverError(
+                            f"first increment to load {new_load:.6g} failed: {exc}; it "
+                            "starts from the virgin state of a self-similar problem, so a "
+                            "smaller increment repeats the same iterations scaled and "
+                            f"cut-backs were not tried{walked}",
+                            where="step 1, from the virgin state", kind="solver") from None
+                    (w_new, trial, its, res, seq), viscous = solved
+                    ds *= 2
+                elif cuts <= max_cutbacks:
                     continue
-                failed = (new_load, new_u1)
-                frac = min(1.0, done + BRANCH_FRACTION)
-                new_load, new_u1 = _towards(start, target, frac)
-                found = _branch_switch(newton, model, w, state, prev_state, load, new_load,
-                                       new_u1, 2 * max_iterations)
-                if found is None:
-                    raise SolverError(
-                        f"increment to load {failed[0]:.6g}, u1_bar {failed[1]:.6g} failed "
-                        f"after {max_cutbacks} cut-backs: {exc}",
-                        where=f"step {step + 1}, from u1_bar {u1:.6g} (load {load:.6g}) "
-                              f"towards u1_bar {target.u1:.6g} (load {target.load:.6g})",
-                        kind="mechanism" if exc.mechanism else "solver") from None
-                (w_new, trial, its, res, seq), branch = found
-                ds = BRANCH_FRACTION
-            model, newton, (w_new, trial, its, res, seq), settled, wanted = _contact(
+                else:
+                    resort = _after_cutbacks(newton, model, w, state, prev_state, (load, u1),
+                                             start, target, done, ds, exc, max_cutbacks,
+                                             2 * max_iterations, grow, step)
+                    if resort is None:
+                        continue        # a grown step: halved again
+                    (w_new, trial, its, res, seq), new_load, new_u1, frac, ds, branch, \
+                        viscous = resort
+                    grow = grow or viscous is not None
+            model, newton, (w_new, trial, its, res, seq), settled, wanted, walk_q = _contact(
                 newton, model, w, state, new_load, new_u1, (w_new, trial, its, res, seq))
+            if walk_q is not None:
+                viscous = max(viscous or 0.0, walk_q)
             if wanted is not None and contact_cuts < CONTACT_CUTBACKS and not target.filling:
                 # the set this solution wants did not converge over the whole
                 # step (a released free-surface corner node, whose neighbours
@@ -385,11 +349,14 @@ def run_increments(model, targets, tolerance, max_iterations, max_cutbacks,
                 model, newton = wanted, Newton(wanted, tolerance, max_iterations)
                 contact_cuts += 1
                 ds *= 0.5
+                viscous = None      # the smaller step is solved afresh
                 continue
             contact_cuts = 0
             last = (w_new - w, new_load - load, new_u1 - u1)
             prev_state = state
             w, load, u1, done = w_new, new_load, new_u1, frac
+            if grow:
+                ds = min(1.0, 2 * ds)
             state = model.commit(trial, u1)
             step += 1
             landed = frac == 1.0
@@ -398,9 +365,12 @@ def run_increments(model, targets, tolerance, max_iterations, max_cutbacks,
             if branch is not None:
                 made = replace(made, branch_eigenvalue=branch)
                 branch = None
+            if viscous is not None:
+                made = replace(made, viscous_walk=True, walk_viscous_ratio=viscous)
+                viscous = None
             yield made, landed and target.recorded, cuts if landed else 0
             if checkpoint is not None:
                 checkpoint({"w": w, "state": state, "load": load, "u1": u1, "step": step,
                             "last": last, "prev_state": prev_state, "target": index,
-                            "start": start, "done": done, "ds": ds, "cuts": cuts,
+                            "start": start, "done": done, "ds": ds, "cuts": cuts, "grow": grow,
                             "released": getattr(model, "released", None)})

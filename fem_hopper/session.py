@@ -95,6 +95,8 @@ def run_to_folder(case: Case, out, model=None, on_state: Callable | None = None,
     # switches: increments reached by a branch switch past a bifurcation (2D);
     # forces: u1_bar -> segment N_bar, for the regularisation check
     unsettled = list(resume.get("unsettled", [])) if resume else []
+    # increments reached by the driver's viscosity walk (its last resort)
+    walks = list(resume.get("viscous_walks", [])) if resume else []
     status, reason, where, code, stopped_on = "completed", "", "", 0, ""
     check = check_regularisation and kind == "2d" and model.viscosity > 0
 
@@ -104,7 +106,7 @@ def run_to_folder(case: Case, out, model=None, on_state: Callable | None = None,
         _save_checkpoint(out, {"case": case, "check_regularisation": check_regularisation,
                                "driver": position, "writer": writer.snapshot(),
                                "switches": switches, "forces": forces,
-                               "unsettled": unsettled,
+                               "unsettled": unsettled, "viscous_walks": walks,
                                "fe_results": fe_results}, saved)
 
     try:
@@ -121,6 +123,9 @@ def run_to_folder(case: Case, out, model=None, on_state: Callable | None = None,
                                      "eigenvalue": state.branch_eigenvalue})
                 if not state.contact_settled:
                     unsettled.append(state.u1_bar)
+                if state.viscous_walk:
+                    walks.append({"load": state.load_factor, "u1_bar": state.u1_bar,
+                                  "viscous_ratio": state.walk_viscous_ratio})
                 if on_state is not None:
                     on_state(state)
     except SolverError as exc:
@@ -132,7 +137,7 @@ def run_to_folder(case: Case, out, model=None, on_state: Callable | None = None,
     if status != "completed" and writer.record_last():
         extra["last_converged_recorded"] = True
     if kind == "2d":
-        extra.update(model.summary_fields(), branch_switches=switches,
+        extra.update(model.summary_fields(), branch_switches=switches, viscous_walks=walks,
                      contact=_contact_summary(writer, unsettled))
         if check and status == "completed":
             effect = half_viscosity_effect(case, model, forces, on_check)

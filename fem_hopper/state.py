@@ -70,6 +70,11 @@ class State:
     # False where the 2D wall contact's active set had not settled when the increment
     # was accepted (a release whose re-solve failed: the node stayed on the wall)
     contact_settled: bool = True
+    # reached by the driver's last resort, a viscosity walk: to the model's own
+    # rate-independent increment (walk_viscous_ratio 0), or, where that solve failed,
+    # the walk's last viscous stage, with its Duvaut-Lions ratio q
+    viscous_walk: bool = False
+    walk_viscous_ratio: float = 0.0
 
     def wall_pressure(self, wall_factor: float) -> np.ndarray:
         """sigma_n_bar at z_bar: the model's own, or wall_factor * sigma_x_bar."""

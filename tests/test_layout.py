@@ -18,10 +18,10 @@ import fem_hopper
 
 PACKAGE = Path(fem_hopper.__file__).resolve().parent
 RANK = {"errors": 0, "state": 0, "material": 0, "estimators": 0, "progress": 0, "case": 1,
-        "newton": 1,
-        "theory": 2, "increments": 2, "model1d": 2, "wedge": 2, "fe_key_results": 2,
-        "run": 3, "wall_forces": 3, "output": 4, "plots": 4, "regularisation": 4, "session": 5, "studies": 6, "verify": 7,
-        "cli": 8, "__main__": 9, "__init__": 10}
+        "newton": 1, "walks": 2,
+        "theory": 3, "increments": 3, "model1d": 3, "wedge": 3, "fe_key_results": 3,
+        "run": 4, "wall_forces": 4, "output": 5, "plots": 5, "regularisation": 5, "session": 6,
+        "studies": 7, "verify": 8, "cli": 9, "__main__": 10, "__init__": 11}
 
 
 def _modules():

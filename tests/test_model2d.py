@@ -105,6 +105,26 @@ def test_a_released_corner_whose_resolve_stalls_is_settled_by_a_smaller_incremen
     assert min(float(np.nanmin(s.sigma_n_bar)) for s in states) >= -1e-3
 
 
+def test_a_first_increment_whose_release_resolve_stalls_settles_along_a_viscosity_walk():
+    """Grid row 15/30/30/5/0 (regularised wall at mu = phi, psi = 0, default mesh): in
+    the first filling increment the free-surface corner node pulls and its re-solve
+    with the node released stalled, so the increment kept the node on the wall and
+    sigma_n reached -0.0045 gamma z1. The re-solve tried again along the viscosity
+    walk (a Duvaut-Lions ratio from 1 down to none, the last stage the model's own
+    solve) settles it: every state's contact is settled, sigma_n >= -1e-3 gamma z1
+    (the regularising cohesion's scale), and no increment was left viscous."""
+    case = case_from_dict({
+        "hopper": {"theta_w": 15.0, "wall_friction": 30.0, "z1": 1.0, "z2": 5.0},
+        "material": {"E": 1.0, "nu": 1 / 3, "phi": 30.0, "psi": 0.0, "c": 0.0, "gamma": 1.0},
+        "discharge": {"u1_bar_max": 1.0, "steps": 1},
+        "model": {"kind": "2d", "wall_law": "regularised"}})
+    states = [s for s, _, _ in run_case(case)]
+    assert states[-1].u1_bar == pytest.approx(1.0)
+    assert all(s.contact_settled for s in states)
+    assert min(float(np.nanmin(s.sigma_n_bar)) for s in states) >= -1e-3
+    assert all(s.walk_viscous_ratio == 0.0 for s in states)
+
+
 def test_mesh_file_without_a_wall_is_refused(tmp_path):
     m = wedge_mesh(30.0, 1.0, 3.0, 0.5, half=True)
     m.field_data.pop("wall")
@@ -283,7 +303,8 @@ def test_regularised_friction_sticks_and_allows_mu_at_phi(case_file, tmp_path):
 
 
 def test_start_walk_enters_the_first_increment_through_associated_flow():
-    from fem_hopper.increments import Newton, _start_walk
+    from fem_hopper.increments import Newton
+    from fem_hopper.walks import start_walk
     fe = WedgeFE(wedge_case(), h=0.3)
     # the paths: associated flow with 10x, then 1x the cohesion; psi from phi to
     # the model's (the model itself at its end)
@@ -295,7 +316,7 @@ def test_start_walk_enters_the_first_increment_through_associated_flow():
     assert psi_path(0.0) is fe
     newton = Newton(fe, 1e-10, 25)
     w0, st0 = np.zeros(fe.ndofs), fe.initial_state()
-    w, *_ = _start_walk(newton, fe, w0, st0, 0.2, 0.0, None, 50)
+    w, *_ = start_walk(newton, fe, w0, st0, 0.2, 0.0, None, 50)
     assert fe.material.psi == 0.0 and fe.cohesion == 1e-3   # the real model untouched
     w_plain, *_ = newton.solve(w0, st0, 0.2, 0.0)
     # the same increment's equations: the predictor changes the path, not the answer
@@ -350,16 +371,17 @@ def test_start_walk_halves_a_step_that_fails():
     model's own solve. With a reach that would need steps below START_MIN_STEP
     it gives up, and the model's solve from the last answer reached fails."""
     from fem_hopper.errors import DivergedError
-    from fem_hopper.increments import START_MIN_STEP, Newton, _start_walk
+    from fem_hopper.increments import Newton
+    from fem_hopper.walks import START_MIN_STEP, start_walk
     model = _Walked(2.0)
-    w, _, _, res, _ = _start_walk(Newton(model, 1e-10, 5), model, np.zeros(1), {}, 1.0,
+    w, _, _, res, _ = start_walk(Newton(model, 1e-10, 5), model, np.zeros(1), {}, 1.0,
                                   0.0, np.zeros(1), 10)
     assert w[0] == 10.0 and res == 0.0
     assert model.asked == [1.0, 0.5, 0.75] + [1.0 - k / 8 for k in range(1, 8)]
     # (the model's own solve, s = 0, is the driver's Newton on the model itself)
     far = _Walked(10.0 * START_MIN_STEP / 2)
     with pytest.raises(DivergedError):
-        _start_walk(Newton(far, 1e-10, 5), far, np.zeros(1), {}, 1.0, 0.0, np.zeros(1), 10)
+        start_walk(Newton(far, 1e-10, 5), far, np.zeros(1), {}, 1.0, 0.0, np.zeros(1), 10)
     assert far.asked == [1.0, 0.5, 0.75, 0.875, 0.9375]
 
 
@@ -369,8 +391,8 @@ def test_the_start_walk_fills_where_the_fixed_detour_fails():
     first increment fails; with its steps halved where one fails it converges, to
     the solver's tolerance (the model's own solve decides it)."""
     from fem_hopper.errors import DivergedError
-    from fem_hopper.increments import _start_walk
     from fem_hopper.newton import Newton
+    from fem_hopper.walks import start_walk
     case = case_from_dict({
         "hopper": {"theta_w": 20.0, "wall_friction": 15.0, "z1": 1.0, "z2": 8.0},
         "material": {"E": 1.0, "nu": 0.3, "phi": 38.0, "psi": 0.0, "c": 0.0, "gamma": 1.0},
@@ -379,9 +401,9 @@ def test_the_start_walk_fills_where_the_fixed_detour_fails():
     assert fe.mesh.t.shape[1] == 1652 and fe.self_similar_start
     w0, st0 = np.zeros(fe.ndofs), fe.initial_state()
     with pytest.raises(DivergedError):
-        _start_walk(Newton(fe, case.tolerance, case.max_iterations), fe, w0, st0, 0.2, 0.0,
+        start_walk(Newton(fe, case.tolerance, case.max_iterations), fe, w0, st0, 0.2, 0.0,
                     None, 2 * case.max_iterations, halve=False)
-    w, _, _, res, _ = _start_walk(Newton(fe, case.tolerance, case.max_iterations), fe,
+    w, _, _, res, _ = start_walk(Newton(fe, case.tolerance, case.max_iterations), fe,
                                   w0, st0, 0.2, 0.0, None, 2 * case.max_iterations)
     assert res <= case.tolerance and np.abs(w).max() > 0
 
@@ -409,14 +431,15 @@ def test_a_failing_first_increment_is_not_cut_back():
     residuals (to round-off; bar 1e-6 on residuals whose tail is ~1e-11). So
     halving it cannot help, and the driver stops after one attempt."""
     from fem_hopper.errors import SolverError
-    from fem_hopper.increments import Newton, _start_walk
+    from fem_hopper.increments import Newton
+    from fem_hopper.walks import start_walk
     fe = WedgeFE(wedge_case(), h=0.3)
     assert fe.self_similar_start
     newton = Newton(fe, 1e-10, 25)
     w0, st0 = np.zeros(fe.ndofs), fe.initial_state()
     runs = []
     for load in (0.2, 0.1):
-        runs.append(_start_walk(newton, fe, w0, st0, load, 0.0, None, 50))
+        runs.append(start_walk(newton, fe, w0, st0, load, 0.0, None, 50))
     (w2, _, its2, _, res2), (w1, _, its1, _, res1) = runs
     assert its1 == its2
     assert np.abs(np.array(res1[:-1]) - np.array(res2[:-1])).max() <= 1e-6 * max(res1)
@@ -530,9 +553,13 @@ def test_discharge_passes_a_bifurcation_by_a_branch_switch(tmp_path):
     switches = summary["branch_switches"]
     assert switches and all(s["eigenvalue"] < 0 for s in switches)
     # where it switches depends on the increments before: 5.3252 while the step
-    # to 5.258 kept an unsettled contact set, 5.3215 (eigenvalue -1.2e-3) since
-    # that step is retried at a smaller size and settles (session 7)
-    assert switches[0]["u1_bar"] == pytest.approx(5.3215, abs=1e-3)
+    # to 5.258 kept an unsettled contact set, 5.3215 (eigenvalue -1.2e-3) once
+    # that step was retried at a smaller size and settled (session 7), 5.3252
+    # (-9.5e-4) again since the contact re-solve of the step to 4.302 is walked
+    # to its rate-independent answer (summary.json viscous_walks, session 9) and
+    # the path from there is the first one's (the 1e-3 bar tells the two apart)
+    assert switches[0]["u1_bar"] == pytest.approx(5.3252, abs=1e-3)
+    assert summary["viscous_walks"] == [{"load": 1.0, "u1_bar": 4.302, "viscous_ratio": 0.0}]
     import csv
     hist = list(csv.DictReader((tmp_path / "o" / "history.csv").read_text().splitlines()))
     u = [float(h["u1_bar"]) for h in hist]
@@ -599,3 +626,104 @@ def test_viscosity_tends_to_the_rate_independent_discharge():
                      / peak)
     assert diffs[1] <= 1e-2
     assert diffs[0] >= 1.6 * diffs[1]
+
+
+class _Hard(_Stage):
+    """A fake model whose answer w = 10 load^2 its own Newton finds from a predictor
+    within ``reach`` of it, and between loads 0.3 and 0.5 only from within 1e-4: the
+    secant predictor of a step dl misses by 10 dl^2, so two cut-backs of a 0.1 step do
+    not get there. Its ``viscous_paths`` (when ``walk``) are stages whose answer is
+    off by q(s) = 4^(-8 (1 - s)), as the 2D model's viscous stages approach its own."""
+
+    def __init__(self, walk=True, hard_reach=1e-4, viscous_accept=0.0):
+        super().__init__(0.0, 2.0)
+        self.walk, self.asked, self.hard_reach = walk, [], hard_reach
+        self.viscous_accept = viscous_accept
+
+    def answer(self, load):
+        return 10.0 * load * load
+
+    def evaluate(self, w, state, load):
+        r = w - self.answer(load)
+        reach = self.hard_reach if 0.3 < load <= 0.5 else self.reach
+        return (r if abs(r[0]) <= reach else np.full(1, np.nan)), None, {}
+
+    def initial_state(self):
+        return {}
+
+    def commit(self, trial, u1):
+        return {}
+
+    def make_state(self, w, trial, inc):
+        from fem_hopper.state import State
+        one = np.ones(1)
+        return State(inc.step, "filling", inc.u1_bar, inc.load_factor, one, w.copy(), one,
+                     one, one, np.array(["E"]), iterations=inc.iterations,
+                     residual=inc.residual)
+
+    @property
+    def viscous_paths(self):
+        if not self.walk:
+            return ()
+        hard = self
+
+        class Viscous(_Stage):
+            def __init__(self, q):
+                super().__init__(0.0, 2.0)
+                self.walk_viscous_ratio = q
+
+            def evaluate(self, w, state, load):
+                off = self.walk_viscous_ratio
+                return _Stage.evaluate(self, w - hard.answer(load) - off + self.a, state, load)
+
+        def path(s):
+            self.asked.append(s)
+            return self if s == 0.0 else Viscous(4.0 ** (-8 * (1 - s)))
+        return ((path, 1 / 8),)
+
+
+def test_an_increment_newton_cannot_find_is_reached_along_a_viscosity_walk():
+    """The driver's last resort after the cut-backs: the same increment along the
+    model's viscosity walk, whose last stage is the model's own solve (so the answer
+    is the model's, to the tolerance), and then the steps grow again. Without the
+    walk the same run stops, saying what it tried."""
+    from fem_hopper.errors import SolverError
+    from fem_hopper.increments import Target, run_increments
+    targets = [Target(k / 10, 0.0, True, k == 10) for k in range(1, 11)]
+    model = _Hard()
+    states = [s for s, _, _ in run_increments(model, targets, 1e-10, 5, 2)]
+    assert states[-1].load_factor == 1.0
+    for s in states:
+        assert abs(s.w_bar[0] - model.answer(s.load_factor)) <= 1e-10 * s.load_factor
+    walked = [s.load_factor for s in states if s.viscous_walk]
+    # every hard increment is walked (an eighth of the way per stage, q 1 ... 6e-5 -> 0)
+    assert walked and all(0.3 < x <= 0.5 for x in walked)
+    assert model.asked[:9] == [1.0 - k / 8 for k in range(8)] + [1.0]
+    # after a walk the steps double again: the 0.4 -> 0.5 target needs few increments
+    assert len([s for s in states if 0.4 < s.load_factor <= 0.5]) <= 4
+    with pytest.raises(SolverError, match=r"failed after 2 cut-backs: ") as err:
+        list(run_increments(_Hard(walk=False), targets, 1e-10, 5, 2))
+    assert "viscosity walk" not in str(err.value) and "load 0.3" in str(err.value)
+
+
+def test_where_the_walk_cannot_end_rate_independent_its_last_stage_may_stand():
+    """A model whose own solve never converges in the hard loads: the walk's last
+    viscous stage stands as the increment only if its q is within the model's
+    ``viscous_accept``, and the State says so; below it the run stops and says that
+    a viscosity walk was tried. The last stage is s = 1/16 (q = 4^-7.5): the walk in
+    eighths fails at its end, and the second walk halves that last step once,
+    to START_MIN_STEP."""
+    from fem_hopper.errors import SolverError
+    from fem_hopper.increments import Target, run_increments
+    targets = [Target(k / 10, 0.0, True, k == 10) for k in range(1, 11)]
+    q = 4.0 ** -7.5
+    model = _Hard(hard_reach=0.0, viscous_accept=4.0 ** -7)
+    states = [s for s, _, _ in run_increments(model, targets, 1e-10, 5, 2)]
+    hard = [s for s in states if 0.3 < s.load_factor <= 0.5]
+    assert hard and all(s.viscous_walk and s.walk_viscous_ratio == q for s in hard)
+    for s in hard:     # the viscous stage's own answer, off the model's by q
+        assert abs(s.w_bar[0] - model.answer(s.load_factor) - q) <= 1e-10
+    assert all(not s.viscous_walk for s in states if not 0.3 < s.load_factor <= 0.5)
+    with pytest.raises(SolverError, match="cut-backs and a viscosity walk"):
+        list(run_increments(_Hard(hard_reach=0.0, viscous_accept=4.0 ** -8), targets, 1e-10,
+                            5, 2))

@@ -148,7 +148,7 @@ def test_ctrl_c_inside_the_writing_of_an_increment_waits_for_it(case_file, tmp_p
     # its last left summary.json with a last converged increment newer than the last
     # recorded one (CI saw 1.275 against 1.2); the subprocess test above hits that window
     # only by chance, so here the signal is sent from inside the history row's writing
-    import fem_hopper.output as output
+    from fem_hopper import output
     from fem_hopper.case import load_case
     from fem_hopper.session import run_to_folder
 

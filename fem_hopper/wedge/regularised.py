@@ -27,12 +27,34 @@ VISCOSITY_2D = 4e-3
 # force over the run's peak wall force, and how many of the rows with a half run
 # stay within the 1 % criterion (verification/grid_2d.csv, column
 # half_segment_over_peak_wall_force; tests/test_grid_2d.py keeps both equal to it)
-MEASURED_HALF_VISCOSITY_EFFECT = 0.03607
-MEASURED_ROWS_WITHIN_CRITERION = (41, 55)
+MEASURED_HALF_VISCOSITY_EFFECT = 0.03476
+MEASURED_ROWS_WITHIN_CRITERION = (42, 56)
+
+
+# the viscosity walk (``viscous_paths``): the Duvaut-Lions ratio q it starts from,
+# and the factor between stages: q = VISCOUS_WALK_START 4^(-8 (1 - s)) at s > 0, in
+# steps of s of 1/8 (q from 1 down to 6e-5, then 0). Measured on grid row h/2
+# 30/30/30/15/0 (regularised), whose filling stopped at load 0.0104 after 10
+# cut-backs: from q = 1 the stages at q/4 each took 3-7 iterations and the
+# rate-independent solve at the end converged
+VISCOUS_WALK_START = 1.0
+VISCOUS_WALK_STAGES = 8
+# where the walk's rate-independent solve fails, its last viscous stage stands as
+# the increment if its ratio is at most this: 4^-4 = 0.0039, the stage at half the
+# way, just below the ratio eta/du = 0.004 that the default discharge viscosity
+# takes in every increment of the grid's discharge (du = 1). Rows h/4 15/40/40/5/10
+# and 30/30/30/15/0 reached 0.0039 and stalled at 0.00098
+VISCOUS_WALK_ACCEPT = 4.0 ** -4
 
 
 class WedgeRegularised:
-    """material_at, material_for, start_paths, regularisation_summary, failure_hint."""
+    """material_at, material_for, start_paths, viscous_paths, regularisation_summary,
+    failure_hint."""
+
+    # a Duvaut-Lions ratio added to the model's own (0: the model): set on the
+    # viscosity walk's copies only
+    walk_viscous_ratio = 0.0
+    viscous_accept = VISCOUS_WALK_ACCEPT
 
     # the detour into the first increment starts from associated flow with this
     # factor on the regularising cohesion: what let the first filling increment
@@ -48,7 +70,7 @@ class WedgeRegularised:
         in the first increment, while with associated flow it converges. So the
         driver solves the first increment, from the virgin state, along these
         paths of model copies, each ``path(s)`` walked from s = 1 to s = 0 (each
-        from the last answer, :func:`fem_hopper.increments._start_walk`):
+        from the last answer, :func:`fem_hopper.walks.start_walk`):
         associated flow with START_COHESION times the regularising cohesion, then
         with the model's, in one step; then psi from phi down to the model's, in
         steps of half the way that the driver halves where one fails (only
@@ -68,6 +90,33 @@ class WedgeRegularised:
             return self if s == 0.0 else self._variant(mat.psi + s * (mat.phi - mat.psi))
 
         return ((associated, 1.0), (dilatant, 0.5))
+
+    @property
+    def viscous_paths(self):
+        """A walk to an increment that Newton cannot find rate independently:
+        ((path, first step),), for the driver's last resort.
+
+        ``path(s)`` is this model with a Duvaut-Lions ratio q(s) added to its
+        own (q(1) = VISCOUS_WALK_START, a quarter per eighth of the way, q(0) = 0:
+        the model itself). The viscous increment has a solution where the rate
+        independent one is not found (its stress lies between the trial and the
+        return, and so does its tangent), and each stage starts from the last
+        one's answer. Only the last stage, the model's own solve, defines the new
+        state: the walk changes Newton's path, not the increment's answer. Empty
+        when elastic.
+        """
+        if not self.case.plasticity:
+            return ()
+
+        def viscous(s):
+            if s == 0.0:
+                return self
+            other = copy.copy(self)
+            other.walk_viscous_ratio = VISCOUS_WALK_START * 4.0 ** (
+                -VISCOUS_WALK_STAGES * (1.0 - s))
+            return other
+
+        return ((viscous, 1.0 / VISCOUS_WALK_STAGES),)
 
     def _variant(self, psi, c_factor=1.0):
         """A shallow copy with another psi and a factor on the regularising cohesion
@@ -151,10 +200,11 @@ class WedgeRegularised:
         """
         mat = self.material_at(load)
         eta = self.viscosity
-        if eta <= 0 or not self.case.plasticity:
-            return mat
-        du = self.outlet_u1(u) - state.get("u1", 0.0)
-        return replace(mat, viscous_ratio=eta / du) if du > 0 else mat
+        q = self.walk_viscous_ratio
+        if eta > 0 and self.case.plasticity:
+            du = self.outlet_u1(u) - state.get("u1", 0.0)
+            q += eta / du if du > 0 else 0.0
+        return replace(mat, viscous_ratio=q) if q > 0 else mat
 
     def outlet_u1(self, u):
         """u1 of a displacement field, from its prescribed outlet dofs."""
