@@ -1,30 +1,31 @@
 """The Newton driver: increments, line search, cut-back, landing on recorded loads.
 
-A model answers ``evaluate(w, state, load) -> (R, K, trial)``,
-``correction(K, R, dwb) -> dw`` (the Newton correction with the prescribed dofs
-moved by dwb; K is whatever the model's evaluate returns), ``equations(R)``
-(the residual components that must vanish), ``prescribed(u1)`` (the values of
-the prescribed dofs at outlet displacement u1), ``initial_state()``,
-``commit(trial, u1)`` (the converged material state that the next increment
-starts from: the model owns what it holds) and ``make_state(w, trial,
-increment)`` (the :class:`~fem_hopper.state.State` of a converged increment,
-from an :class:`~fem_hopper.state.Increment`), and has ``ndofs``, ``weight``
-(the gravity load vector) and ``prescribed_dofs``; :func:`sparse_correction`
-serves models with a sparse K and plain Dirichlet dofs. The driver walks a list
-of load targets (gravity factor, u1_bar), halving an increment that fails up to
+A model answers ``evaluate(w, state, load) -> (R, K, trial)``, ``correction(K,
+R, dwb) -> dw`` (the Newton correction with the prescribed dofs moved by dwb; K
+is whatever the model's evaluate returns), ``equations(R)`` (the residual
+components that must vanish), ``prescribed(u1)`` (the values of the prescribed
+dofs at outlet displacement u1), ``initial_state()``, ``commit(trial, u1)`` (the
+converged material state that the next increment starts from: the model owns
+what it holds) and ``make_state(w, trial, increment)`` (the
+:class:`~fem_hopper.state.State` of a converged increment, from an
+:class:`~fem_hopper.state.Increment`), and has ``ndofs``, ``weight`` (the
+gravity load vector) and ``prescribed_dofs``; :func:`sparse_correction` serves
+models with a sparse K and plain Dirichlet dofs. The driver walks a list of load
+targets (gravity factor, u1_bar), halving an increment that fails up to
 ``max_cutbacks`` times and then continuing with the requested increments. When
-the halvings are used up, a model with ``branch_predictors`` gets one more try: a
-branch switch at a bifurcation (:func:`_branch_switch`); the State it yields
+the halvings are used up, a model with ``branch_predictors`` gets one more try:
+a branch switch at a bifurcation (:func:`_branch_switch`); the State it yields
 carries the critical eigenvalue in ``branch_eigenvalue``. Failing that, a model
 with ``viscous_paths`` gets the failed step solved along a viscosity walk
 (:func:`fem_hopper.walks.viscous_walk`; its State has ``viscous_walk`` set), and
 the steps grow again after it (:func:`_after_cutbacks`). A model whose
 ``self_similar_start`` is true gets no cut-backs of its first increment
-(:func:`_self_similar`), only the walk. A model may offer ``start_paths``: families of models
-of the same problem (the 2D one from associated flow to its own psi, say) that
-the first increment is solved along, each stage from the last, the last stage
-the model's own solve (:func:`fem_hopper.walks.start_walk`); the driver does
-the solving, the model only hands over the paths. A model with ``contact_update`` (the 2D wall's
+(:func:`_self_similar`), only the walk. A model may offer ``start_paths``:
+families of models of the same problem (the 2D one from associated flow to its
+own psi, say) that the first increment is solved along, each stage from the
+last, the last stage the model's own solve
+(:func:`fem_hopper.walks.start_walk`); the driver does the solving, the model
+only hands over the paths. A model with ``contact_update`` (the 2D wall's
 unilateral contact) is asked after each converged solve whether its active set
 changes, and the increment is solved again with the model it returns
 (:func:`_contact`). ``checkpoint`` and ``resume`` save and restore the driver's
@@ -120,18 +121,16 @@ CONTACT_CUTBACKS = 3
 def _contact(newton, model, w, state, load, u1, solved):
     """(model, newton, solution, settled, wanted, q) after the model's contact active set.
 
-    A model with ``contact_update`` (the 2D wall: Signorini contact) is asked,
-    after each converged solve, whether the solution releases or re-contacts a
-    node; if so the increment is solved again from the same start with the
-    model it returns (predictor: the last solution, projected onto its
-    contact), up to CONTACT_PASSES times; a re-solve that fails is tried once more
-    along the set's viscosity walk (:func:`fem_hopper.walks.viscous_walk`), and q
-    is then the walk's ratio (None without a walk). A re-solve that fails, or a
-    set that has not settled by then, keeps the last converged model and
-    solution: a
-    node that flips every pass stays as it was. ``wanted`` is the model whose
-    re-solve failed (None otherwise): the driver may retry a smaller increment
-    with it.
+    A model with ``contact_update`` (the 2D wall: Signorini contact) is asked, after
+    each converged solve, whether the solution releases or re-contacts a node; if so
+    the increment is solved again from the same start with the model it returns
+    (predictor: the last solution, projected onto its contact), up to CONTACT_PASSES
+    times; a re-solve that fails is tried once more along the set's viscosity walk
+    (:func:`fem_hopper.walks.viscous_walk`), and q is then the walk's ratio (None
+    without a walk). A re-solve that fails, or a set that has not settled by then,
+    keeps the last converged model and solution: a node that flips every pass stays
+    as it was. ``wanted`` is the model whose re-solve failed (None otherwise): the
+    driver may retry a smaller increment with it.
     """
     if not hasattr(model, "contact_update"):
         return model, newton, solved, True, None, None
@@ -305,9 +304,9 @@ def run_increments(model, targets, tolerance, max_iterations, max_cutbacks,
                     w_new, trial, its, res, seq = newton.solve(
                         w, state, new_load, new_u1, predictor=guess)
             except DivergedError as exc:
-                cuts += 1
-                ds *= 0.5
                 if step == 0 and _self_similar(model):
+                    # no cut-back (a smaller step repeats the same iterations
+                    # scaled): only the walk
                     solved = viscous_walk(newton, model, w, state, new_load, new_u1, exc)
                     if solved is None:
                         walked = (f", and the start detour's steps were halved down to "
@@ -322,10 +321,11 @@ def run_increments(model, targets, tolerance, max_iterations, max_cutbacks,
                             f"cut-backs were not tried{walked}",
                             where="step 1, from the virgin state", kind="solver") from None
                     (w_new, trial, its, res, seq), viscous = solved
-                    ds *= 2
-                elif cuts <= max_cutbacks:
-                    continue
                 else:
+                    cuts += 1
+                    ds *= 0.5
+                    if cuts <= max_cutbacks:
+                        continue
                     resort = _after_cutbacks(newton, model, w, state, prev_state, (load, u1),
                                              start, target, done, ds, exc, max_cutbacks,
                                              2 * max_iterations, grow, step)

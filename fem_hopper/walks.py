@@ -65,18 +65,18 @@ def start_walk(newton, model, w0, state0, load, u1, guess, max_iterations, halve
     the same one-step problem from the virgin state, so the walk changes
     Newton's path, not the answer.
 
-    First the walk in the paths' own steps, as the fixed detour that preceded
-    it (psi = phi with 10x the cohesion, psi = phi, psi halfway, the model):
-    when a stage fails, the model's solve starts from ``guess``. Only if the
-    model's solve then fails, and with ``halve``, the walk goes again (reusing
-    every solve made) and halves a step that fails, down to
-    ``START_MIN_STEP``, going on from the last stage that converged. So every run that entered the first increment before enters it
-    with the same solves and keeps its digits. The driver halves only for a
-    self-similar model, whose first increment cannot be cut back: in a problem
-    that does not scale (the regularised wall law, a real cohesion) the
-    cut-back stays the remedy, as a smaller first step follows the loading path
-    more closely (a first increment of 0.1 reached by halving made grid row
-    30/40/40/5/0, regularised, fail at load 0.125; it fills from one of 0.0125).
+    First the walk in the paths' own steps, as the fixed detour that preceded it (psi =
+    phi with 10x the cohesion, psi = phi, psi halfway, the model): when a stage
+    fails, the model's solve starts from ``guess``. Only if the model's solve then
+    fails, and with ``halve``, the walk goes again (reusing every solve made) and
+    halves a step that fails, down to ``START_MIN_STEP``, going on from the last
+    stage that converged. So every run that entered the first increment before
+    enters it with the same solves and keeps its digits. The driver halves only for
+    a self-similar model, whose first increment cannot be cut back: in a problem
+    that does not scale (the regularised wall law, a real cohesion) the cut-back
+    stays the remedy, as a smaller first step follows the loading path more closely
+    (a first increment of 0.1 reached by halving made grid row 30/40/40/5/0,
+    regularised, fail at load 0.125; it fills from one of 0.0125).
 
     ``paths`` walks other paths than the model's ``start_paths`` (the viscosity
     walk of :func:`viscous_walk`); ``failed``, the DivergedError of the model's

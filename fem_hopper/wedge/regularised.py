@@ -196,7 +196,8 @@ class WedgeRegularised:
         fine meshes the rate-independent discharge has no unique incremental
         solution and Newton chatters (README); the viscosity restores a
         well-posed increment, and its stresses tend to the rate-independent ones
-        as eta -> 0 (measured in the README).
+        as eta -> 0 (measured in the README). A copy on the viscosity walk
+        (``viscous_paths``) adds its ``walk_viscous_ratio`` to q, in filling too.
         """
         mat = self.material_at(load)
         eta = self.viscosity
