@@ -1,4 +1,5 @@
-"""Read and validate a case file into an immutable :class:`Case`.
+"""Read and validate a case file into an immutable :class:`Case` (the schema is
+:mod:`.schema`).
 
 A case file is TOML with the tables ``[hopper]``, ``[material]``,
 ``[filling]``, ``[discharge]``, ``[model]`` and ``[solver]`` (SI units, angles
@@ -27,116 +28,17 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import CaseError
+from ..errors import CaseError
+from .schema import (
+    LINEAR_SOLVERS,
+    MODEL_KINDS,
+    SCHEMA,
+    TOP_LEVEL,
+    fail,
+    is_number,
+    read_table,
+)
 
-REQUIRED = object()
-MODEL_KINDS = ("theory", "1d", "2d")
-LINEAR_SOLVERS = ("auto", "superlu", "pardiso")   # 2D; see fem_hopper.wedge.linear
-
-
-def _num(v):
-    return isinstance(v, (int, float)) and not isinstance(v, bool)
-
-
-def _int(v):
-    return isinstance(v, int) and not isinstance(v, bool)
-
-
-def _open(lo, hi):
-    return (lambda v: lo < v < hi), f"outside ({lo:g}, {hi:g})"
-
-
-def _halfopen(lo, hi):
-    return (lambda v: lo <= v < hi), f"outside [{lo:g}, {hi:g})"
-
-
-def _positive():
-    return (lambda v: v > 0), "not > 0"
-
-
-def _nonneg():
-    return (lambda v: v >= 0), "not >= 0"
-
-
-def _at_least(n):
-    return (lambda v: v >= n), f"not >= {n}"
-
-
-# table -> key -> (type name, default, (predicate, message) or None, doc)
-SCHEMA = {
-    "hopper": {
-        "theta_w": ("number", REQUIRED, _open(0, 90),
-                    "wall inclination from the vertical axis [deg]"),
-        "wall_friction": ("number", REQUIRED, _halfopen(0, 90),
-                          "wall friction angle mu [deg]"),
-        "z1": ("number", REQUIRED, _positive(), "apex-to-outlet distance [m]"),
-        "z2": ("number", REQUIRED, _positive(), "apex-to-free-surface distance [m], > z1"),
-        "surcharge": ("number", 0.0, _nonneg(),
-                      ("vertical stress on the top surface [Pa] (EN 1991-4 p_vft); "
-                       "the slice theory and the 1D model need 0")),
-    },
-    "material": {
-        "E": ("number", REQUIRED, _positive(), "Young's modulus [Pa]"),
-        "nu": ("number", REQUIRED, _open(-1, 0.5), "Poisson's ratio [-]"),
-        "phi": ("number", REQUIRED, _open(0, 90), "internal friction angle [deg]"),
-        "psi": ("number", REQUIRED, _nonneg(), "dilatancy angle [deg], 0 <= psi <= phi"),
-        "c": ("number", REQUIRED, _nonneg(), "cohesion [Pa]"),
-        "gamma": ("number", REQUIRED, _positive(), "unit weight [N/m^3]"),
-    },
-    "filling": {
-        "steps": ("integer", 5, _at_least(1), "gravity ramp increments"),
-    },
-    "discharge": {
-        "u1_bar_max": ("number", None, _positive(),
-                       "final outlet displacement E*u1/(gamma*z1^2) [-]; default 300"),
-        "u1_max": ("number", None, _positive(),
-                   "final outlet displacement [m], instead of u1_bar_max"),
-        "steps": ("integer", 200, _at_least(1), "discharge increments"),
-        "record": ("list", [], None,
-                   "normalised outlet displacements written out, each in (0, u1_bar_max]"),
-    },
-    "model": {
-        "kind": ("string", "1d", None, "theory | 1d | 2d"),
-        "elements": ("integer", 400, _at_least(1), "1D: elements along z"),
-        "order": ("integer", 2, None, "1D: element order, 1 or 2"),
-        "intorder": ("integer", 0, _nonneg(),
-                     "1D: Gauss integration order; 0 picks the converged default"),
-        "grading": ("number", 0.0, (lambda v: 0 <= v < 1, "outside [0, 1)"),
-                    "1D: mesh refinement towards both ends, 0 = uniform"),
-        "plasticity": ("boolean", True, None, "false: linear elastic (yield disabled)"),
-        "deformation_theory": ("boolean", False, None,
-                               ("theory: the paper's deformation-theory displacements "
-                                "in the plastic zones (psi = 0) instead of the flow rule")),
-        "mesh": ("string", "", None, "2D: path of a gmsh mesh, relative to the case file"),
-        "wall_law": ("string", "full", None,
-                     ("2D: full (friction fully mobilised against downward slip) | "
-                     "regularised (stick-slip Coulomb, tanh of the slip)")),
-        "slip_scale": ("number", 1e-2, _positive(),
-                       "2D: slip [w_bar units] over which regularised friction mobilises"),
-        "outlet": ("string", "smooth", None,
-                   "2D: smooth (u_x free on the gate) | fixed (u_x = 0 on the gate)"),
-    },
-    "solver": {
-        "max_iterations": ("integer", 25, _at_least(1), "Newton iterations per increment"),
-        "tolerance": ("number", 1e-10, _open(0, 1),
-                      "relative residual and displacement-increment tolerance"),
-        "max_cutbacks": ("integer", 10, _nonneg(), "halvings of a failing increment"),
-        "apex_stiffness": ("number", None, _open(0, 1),
-                           ("apex tangent as a fraction of the elastic one; default: the "
-                            "model's (1D 1e-6; 2D 1e-2 while filling, 1e-4 after)")),
-        "cohesion_2d": ("number", None, _open(0, 1),
-                        ("2D: cohesion [gamma z1] given to a cohesionless material; "
-                         "default 1e-3")),
-        "viscosity_2d": ("number", None, _nonneg(),
-                         ("2D: Duvaut-Lions relaxation length [u1_bar] in discharge; "
-                          "default 0.004, 0 = rate independent")),
-        "linear_solver": ("string", "auto", None,
-                          ("2D: auto | superlu | pardiso (the optional fast extra); auto "
-                           "takes pardiso where installed for 20000 unknowns or more")),
-        "solver_threads": ("integer", 1, _at_least(1), "2D: threads of the pardiso solver"),
-    },
-}
-TOP_LEVEL = {"title": ("string", "", None, "free text")}
 DEFAULT_U1_BAR_MAX = 300.0
 
 
@@ -294,81 +196,8 @@ class Case:
         }
 
 
-def schema_reference() -> str:
-    """The case-file reference as Markdown, generated from ``SCHEMA`` (so it cannot drift).
-
-    ``docs/case_reference.md`` is this text; a test keeps the two equal.
-    """
-    def allowed(check):
-        if check is None:
-            return ""
-        msg = check[1]
-        for prefix in ("outside ", "not "):
-            if msg.startswith(prefix):
-                return msg[len(prefix):]
-        return msg
-
-    def default(d):
-        if d is REQUIRED:
-            return "required"
-        if d is None:
-            return "(see meaning)"
-        if isinstance(d, bool):
-            return "true" if d else "false"
-        return f"`{d!r}`" if isinstance(d, (str, list)) else f"{d:g}"
-
-    lines = ["# Case file reference", "",
-             "Generated from `fem_hopper.case.SCHEMA` by `fem_hopper.case.schema_reference()`;",
-             "do not edit by hand. TOML, SI units, angles in degrees, compression positive.",
-             "Unknown tables or keys, wrong types and out-of-range values are errors.", "",
-             "| key | type | default | allowed | meaning |", "|---|---|---|---|---|"]
-    for table, keys in {"": TOP_LEVEL, **SCHEMA}.items():
-        for key, (tname, dflt, check, doc) in keys.items():
-            name = f"[{table}] {key}" if table else key
-            lines.append(f"| `{name}` | {tname} | {default(dflt)} | {allowed(check)} | {doc} |")
-    return "\n".join(lines) + "\n"
-
-
 def _float_or_none(v):
     return None if v is None else float(v)
-
-
-def _fail(source, msg):
-    raise CaseError(f"{source}: {msg}")
-
-
-def _typed(source, where, value, tname):
-    ok = {"number": _num, "integer": _int, "string": lambda v: isinstance(v, str),
-          "boolean": lambda v: isinstance(v, bool),
-          "list": lambda v: isinstance(v, list)}[tname](value)
-    if not ok:
-        article = "an" if tname[0] in "aeiou" else "a"
-        _fail(source, f"{where} = {value!r} is not {article} {tname}")
-
-
-def _read_table(source, data, name, schema):
-    table = data.get(name, {})
-    prefix = f"[{name}] " if name else ""
-    if not isinstance(table, dict):
-        _fail(source, f"[{name}] is not a table")
-    out = {}
-    for key in table:
-        if key not in schema:
-            allowed = ", ".join(schema)
-            _fail(source, f"{prefix}unknown key '{key}' (allowed: {allowed})")
-    for key, (tname, default, check, _doc) in schema.items():
-        where = f"{prefix}{key}"
-        if key not in table:
-            if default is REQUIRED:
-                _fail(source, f"{where} is required")
-            out[key] = default
-            continue
-        value = table[key]
-        _typed(source, where, value, tname)
-        if check is not None and not check[0](value):
-            _fail(source, f"{where} = {value!r} is {check[1]}")
-        out[key] = value
-    return out
 
 
 def case_from_dict(data: dict, source: str = "<dict>", base_dir=None) -> Case:
@@ -385,14 +214,14 @@ def case_from_dict(data: dict, source: str = "<dict>", base_dir=None) -> Case:
             continue
         if key not in SCHEMA:
             if key == "sweep" and isinstance(value, dict):
-                _fail(source, "has a [sweep] table: it is a sweep file for `fem-hopper "
+                fail(source, "has a [sweep] table: it is a sweep file for `fem-hopper "
                               "chart`, not a case file")
             if isinstance(value, dict):
-                _fail(source, f"unknown table [{key}] (allowed: {', '.join(tables)})")
-            _fail(source, f"unknown key '{key}' (allowed at top level: title)")
-    top = _read_table(source, {"": {k: v for k, v in data.items() if k in TOP_LEVEL}},
+                fail(source, f"unknown table [{key}] (allowed: {', '.join(tables)})")
+            fail(source, f"unknown key '{key}' (allowed at top level: title)")
+    top = read_table(source, {"": {k: v for k, v in data.items() if k in TOP_LEVEL}},
                       "", TOP_LEVEL)
-    t = {name: _read_table(source, data, name, schema) for name, schema in SCHEMA.items()}
+    t = {name: read_table(source, data, name, schema) for name, schema in SCHEMA.items()}
     h, m, d, mo = t["hopper"], t["material"], t["discharge"], t["model"]
     _cross_checks(source, h, m, d, mo, base_dir)
     if d["u1_max"] is not None:
@@ -405,7 +234,7 @@ def case_from_dict(data: dict, source: str = "<dict>", base_dir=None) -> Case:
         mesh = str(Path(base_dir) / mesh)
     s = t["solver"]
     if s["linear_solver"] not in LINEAR_SOLVERS:
-        _fail(source, f"[solver] linear_solver = {s['linear_solver']!r} is not one of "
+        fail(source, f"[solver] linear_solver = {s['linear_solver']!r} is not one of "
                       f"{', '.join(LINEAR_SOLVERS)}")
     return Case(
         title=top["title"], theta_w=float(h["theta_w"]),
@@ -429,40 +258,40 @@ def case_from_dict(data: dict, source: str = "<dict>", base_dir=None) -> Case:
 
 def _cross_checks(source, h, m, d, mo, base_dir):
     if h["z2"] <= h["z1"]:
-        _fail(source, f"[hopper] z2 = {h['z2']!r} is not > z1 = {h['z1']!r}")
+        fail(source, f"[hopper] z2 = {h['z2']!r} is not > z1 = {h['z1']!r}")
     if m["psi"] > m["phi"]:
-        _fail(source, f"[material] psi = {m['psi']!r} is outside [0, phi = {m['phi']!r}]")
+        fail(source, f"[material] psi = {m['psi']!r} is outside [0, phi = {m['phi']!r}]")
     if h["theta_w"] + h["wall_friction"] >= 90:
-        _fail(source, f"[hopper] theta_w + wall_friction = "
+        fail(source, f"[hopper] theta_w + wall_friction = "
                       f"{h['theta_w'] + h['wall_friction']!r} is not < 90 (the wall element "
                       "cannot be in equilibrium: 1 - tan(mu) tan(theta_w) <= 0)")
     if d["u1_max"] is not None and d["u1_bar_max"] is not None:
-        _fail(source, "[discharge] u1_max and u1_bar_max are both given; give one")
+        fail(source, "[discharge] u1_max and u1_bar_max are both given; give one")
     if mo["kind"] not in MODEL_KINDS:
-        _fail(source, f"[model] kind = {mo['kind']!r} is not one of {', '.join(MODEL_KINDS)}")
+        fail(source, f"[model] kind = {mo['kind']!r} is not one of {', '.join(MODEL_KINDS)}")
     if mo["order"] not in (1, 2):
-        _fail(source, f"[model] order = {mo['order']!r} is not one of 1, 2")
+        fail(source, f"[model] order = {mo['order']!r} is not one of 1, 2")
     if mo["wall_law"] not in ("full", "regularised"):
-        _fail(source, f"[model] wall_law = {mo['wall_law']!r} is not one of full, regularised")
+        fail(source, f"[model] wall_law = {mo['wall_law']!r} is not one of full, regularised")
     if mo["outlet"] not in ("smooth", "fixed"):
-        _fail(source, f"[model] outlet = {mo['outlet']!r} is not one of smooth, fixed")
+        fail(source, f"[model] outlet = {mo['outlet']!r} is not one of smooth, fixed")
     if mo["deformation_theory"] and m["psi"] != 0:
-        _fail(source, f"[model] deformation_theory = true needs [material] psi = 0 (the "
+        fail(source, f"[model] deformation_theory = true needs [material] psi = 0 (the "
                       f"paper's deformation theory has no dilatancy), got psi = {m['psi']!r}")
     if mo["mesh"]:
         path = Path(mo["mesh"])
         if base_dir is not None and not path.is_absolute():
             path = Path(base_dir) / path
         if not path.is_file():
-            _fail(source, f"[model] mesh = {mo['mesh']!r} is not a readable file")
+            fail(source, f"[model] mesh = {mo['mesh']!r} is not a readable file")
 
 
 def _check_record(source, record, u1_bar_max):
     for r in record:
-        if not _num(r):
-            _fail(source, f"[discharge] record value {r!r} is not a number")
+        if not is_number(r):
+            fail(source, f"[discharge] record value {r!r} is not a number")
         if not 0 < r <= u1_bar_max * (1 + 1e-12):
-            _fail(source, f"[discharge] record value {r!r} is outside (0, u1_bar_max = "
+            fail(source, f"[discharge] record value {r!r} is outside (0, u1_bar_max = "
                           f"{u1_bar_max:g}]")
 
 
