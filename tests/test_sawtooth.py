@@ -18,6 +18,7 @@ from conftest import ROOT
 from fem_hopper.theory.radial import radial_field
 
 sys.path.insert(0, str(ROOT / "verification"))
+import grid_2d
 import sawtooth
 
 CSV = ROOT / "verification" / "sawtooth.csv"
@@ -92,3 +93,24 @@ def test_what_the_docs_say_of_the_sweep_is_what_it_measured():
         r0 = _get(rows, case, r5["mesh"], 0.004)
         assert float(r5["half_total_over_peak_wall_force"]) > 0.019      # docs: 1.96 - 2.91 %
         assert float(r0["half_total_over_peak_wall_force"]) < 0.0031     # docs: at most 0.30 %
+
+
+def test_the_fine_pair_and_the_recipe_grid_are_what_the_docs_say():
+    models = (ROOT / "docs" / "models.md").read_text()
+    fine = sawtooth.read_rows(ROOT / "verification" / "sawtooth_fine.csv")
+    assert "\n".join("  " + line for line in sawtooth.table(fine).splitlines()) in models
+    psi10 = (15.0, 30.0, 40.0, 5.0, 10.0)
+    assert [round(float(_get(fine, psi10, "h/4", eta)["change_to_finer"]), 3)
+            for eta in (0.2, 0.5)] == [0.019, 0.002]
+    assert all(r["completed"] == "False" and "first increment" in r["stopped"]
+               for r in fine if r["mesh"] == "h/8" and r["psi"] == "0")
+    # the recipe, viscosity_2d = 0.5, on the 48 default-mesh grid rows
+    recipe = grid_2d.read_rows(ROOT / "verification" / "grid_2d_viscosity_0.5.csv")
+    default = [r for r in grid_2d.read_rows(ROOT / "verification" / "grid_2d.csv")
+               if r["mesh"] == "h"]
+    assert len(recipe) == len(default) == 48
+    assert all(r["completed"] == "True" and float(r["u1_bar_reached"]) == 60.0 for r in recipe)
+    cuts = [sum(int(r["cutbacks"]) for r in rows) for rows in (recipe, default)]
+    assert cuts == [13, 187]
+    readme = (ROOT / "README.md").read_text()
+    assert "13 cut-backs in all against 187 at the default" in readme.replace("\n", " ")

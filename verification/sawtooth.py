@@ -21,6 +21,8 @@ the exact rate-independent wall pressure of a fully plastic section):
 
     python verification/sawtooth.py --jobs 2 --half --out verification/sawtooth.csv
     python verification/sawtooth.py --table verification/sawtooth.csv
+    python verification/sawtooth.py --cases 0,1 --meshes h/4,h/8 --viscosities 0.2,0.5 \
+        --jobs 2 --out verification/sawtooth_fine.csv    # the fine pair of the docs
 
 Compression positive; sigma_n normalised by gamma z1.
 """
@@ -105,7 +107,7 @@ def _run(case, h):
 def one(job):
     """One (case, mesh, viscosity): its CSV row and its profiles at PROFILE_STATES."""
     (tw, mu, phi, n, psi), mesh, eta, half = job
-    h = None if mesh == "h" else (n - 1) / 24 / {"h/2": 2, "h/4": 4}[mesh]
+    h = None if mesh == "h" else (n - 1) / 24 / {"h/2": 2, "h/4": 4, "h/8": 8}[mesh]
     case = case_for(tw, mu, phi, n, psi, eta)
     field = radial_field(tw, mu, phi)
     reference = field.sigma_n_over_gamma_z / math.cos(math.radians(tw))
@@ -149,10 +151,10 @@ def table(rows):
     def pct(r, k):
         return f"{100 * float(r[k]):.2f} %" if r.get(k) else "-"
 
-    out = ["| case theta_w/mu/phi/N/psi | mesh (triangles) | viscosity_2d | sigma_n / radial: "
-           "min - max (median) | 5 - 95 % | roughness | change to finer mesh | half: segment "
-           "/ total over peak wall force |",
-           "|---|---|---|---|---|---|---|---|"]
+    header = ("| case theta_w/mu/phi/N/psi | mesh (triangles) | viscosity_2d | sigma_n / radial: "
+              "min - max (median) | 5 - 95 % | roughness | change to finer mesh | half: segment "
+              "/ total over peak wall force |")
+    out = [header, "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         name = "/".join(f"{float(r[k]):g}" for k in ("theta_w", "mu", "phi", "N", "psi"))
         if r["completed"] != "True":
@@ -175,7 +177,9 @@ def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--out", help="CSV file to write")
     p.add_argument("--table", metavar="CSV", help="print the docs' table of a CSV")
-    p.add_argument("--meshes", default=",".join(MESHES))
+    p.add_argument("--meshes", default=",".join(MESHES), help="of h, h/2, h/4, h/8")
+    p.add_argument("--cases", default=",".join(str(i) for i in range(len(CASES))),
+                   help="indices into CASES")
     p.add_argument("--viscosities", default=",".join(f"{v:g}" for v in VISCOSITIES))
     p.add_argument("--half", action="store_true",
                    help="also run with half the viscosity (h and h/2 only)")
@@ -188,7 +192,9 @@ def main(argv=None):
         p.error("--out CSV is needed to run")
     meshes = a.meshes.split(",")
     etas = [float(v) for v in a.viscosities.split(",")]
-    jobs = [(c, m, eta, a.half and m != "h/4") for c in CASES for m in meshes for eta in etas]
+    cases = [CASES[int(i)] for i in a.cases.split(",")]
+    jobs = [(c, m, eta, a.half and m in ("h", "h/2")) for c in cases for m in meshes
+            for eta in etas]
     with ProcessPoolExecutor(a.jobs) as pool:
         results = list(pool.map(one, jobs))
     by_key = {(job[0], job[1], job[2]): res for job, res in zip(jobs, results)}

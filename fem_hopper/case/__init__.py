@@ -7,16 +7,6 @@ default, allowed range and meaning, and the reference generated from it
 SI units, angles in degrees, compression positive.
 
 May import: :mod:`fem_hopper.errors` only.
-
-Example
--------
->>> from fem_hopper.case import case_from_dict
->>> case = case_from_dict({
-...     "hopper": {"theta_w": 15.0, "wall_friction": 30.0, "z1": 1.0, "z2": 15.0},
-...     "material": {"E": 1e7, "nu": 1 / 3, "phi": 30.0, "psi": 0.0, "c": 0.0,
-...                  "gamma": 1e4}})
->>> round(case.alpha1, 6), case.N
-(3.732051, 15.0)
 """
 
 from .schema import LINEAR_SOLVERS, MODEL_KINDS, REQUIRED, SCHEMA, TOP_LEVEL, schema_reference
@@ -29,6 +19,6 @@ from .validate import (
     with_overrides,
 )
 
-__all__ = ["Case", "DEFAULT_U1_BAR_MAX", "LINEAR_SOLVERS", "MODEL_KINDS", "REQUIRED", "SCHEMA",
-           "TOP_LEVEL", "case_from_dict", "load_case", "read_toml", "schema_reference",
+__all__ = ["DEFAULT_U1_BAR_MAX", "LINEAR_SOLVERS", "MODEL_KINDS", "REQUIRED", "SCHEMA",
+           "TOP_LEVEL", "Case", "case_from_dict", "load_case", "read_toml", "schema_reference",
            "with_overrides"]
