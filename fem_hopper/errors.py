@@ -25,12 +25,15 @@ class SolverError(RuntimeError):
         "mechanism" when the last attempt had reached equilibrium (residual
         within tolerance) but its displacement correction would not settle, the
         sign of a kinematically free (sliding) mode; "solver" otherwise.
+    filling : bool
+        True when the increment that failed was one of filling (the gravity ramp).
     """
 
-    def __init__(self, message, where="", kind="solver"):
+    def __init__(self, message, where="", kind="solver", filling=False):
         super().__init__(message)
         self.where = where
         self.kind = kind
+        self.filling = filling
 
 
 class DivergedError(RuntimeError):

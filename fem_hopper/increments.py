@@ -232,7 +232,7 @@ def _after_cutbacks(newton, model, w, state, prev_state, at, start, target, done
             f"{max_cutbacks} cut-backs{walk}: {exc}",
             where=f"step {step + 1}, from u1_bar {u1:.6g} (load {load:.6g}) "
                   f"towards u1_bar {target.u1:.6g} (load {target.load:.6g})",
-            kind="mechanism" if exc.mechanism else "solver") from None
+            kind="mechanism" if exc.mechanism else "solver", filling=target.filling) from None
     solution, q = solved
     return solution, *failed, failed_frac, 2 * ds, None, q
 
@@ -319,7 +319,8 @@ def run_increments(model, targets, tolerance, max_iterations, max_cutbacks,
                             "starts from the virgin state of a self-similar problem, so a "
                             "smaller increment repeats the same iterations scaled and "
                             f"cut-backs were not tried{walked}",
-                            where="step 1, from the virgin state", kind="solver") from None
+                            where="step 1, from the virgin state", kind="solver",
+                            filling=True) from None
                     (w_new, trial, its, res, seq), viscous = solved
                 else:
                     cuts += 1

@@ -155,7 +155,7 @@ class SliceFE:
         """Model settings for summary.json beyond the case: none in 1D."""
         return {}
 
-    def failure_hint(self):
+    def failure_hint(self, filling=False):
         """Advice appended to a failed run's message: none in 1D."""
         return ""
 

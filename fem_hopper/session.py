@@ -98,6 +98,7 @@ def run_to_folder(case: Case, out, model=None, on_state: Callable | None = None,
     # increments reached by the driver's viscosity walk (its last resort)
     walks = list(resume.get("viscous_walks", [])) if resume else []
     status, reason, where, code, stopped_on = "completed", "", "", 0, ""
+    in_filling = False
     check = check_regularisation and kind == "2d" and model.viscosity > 0
 
     saved = [len(writer.recorded) if resume else -1]   # recorded States on disk
@@ -130,6 +131,7 @@ def run_to_folder(case: Case, out, model=None, on_state: Callable | None = None,
                     on_state(state)
     except SolverError as exc:
         status, reason, where, code, stopped_on = "failed", str(exc), exc.where, 1, exc.kind
+        in_filling = exc.filling
     except KeyboardInterrupt:
         status, reason, code = "interrupted", "interrupted by the user (Ctrl-C)", 130
         where = f"step {writer.last.step}" if writer.last else "the start"
@@ -147,7 +149,7 @@ def run_to_folder(case: Case, out, model=None, on_state: Callable | None = None,
     if plots:
         write_plots(out, case, kind, writer.recorded, writer.history,
                     _theory_reference(case, writer) if status == "completed" else None)
-    hint = model.failure_hint() if status == "failed" and model is not None else ""
+    hint = model.failure_hint(in_filling) if status == "failed" and model is not None else ""
     if status == "completed":
         for name in (CHECKPOINT, RECORDED):
             (out / name).unlink(missing_ok=True)

@@ -177,3 +177,19 @@ def test_ctrl_c_inside_the_writing_of_an_increment_waits_for_it(case_file, tmp_p
     assert summary["last_converged"]["step"] == int(rows[-1]["step"]) == 13
     assert summary["last_converged_recorded"] is True
     assert summary["recorded_u1_bar"][-1] == summary["last_converged"]["u1_bar"]
+
+
+def test_a_2d_psi0_stop_in_filling_points_to_the_fine_mesh_finding(case_file, tmp_path):
+    # one Newton iteration and no cut-back: the 2D first filling increment (psi = 0)
+    # cannot converge, whatever walk the driver tries. The hint is the filling one
+    # (the discharge viscosity does not act there), not the discharge one
+    out = tmp_path / "out"
+    case = case_file(material={"phi": 40.0, "psi": 0.0},
+                     discharge={"u1_bar_max": 2.0, "steps": 2},
+                     model={"kind": "2d"},
+                     solver={"max_iterations": 1, "max_cutbacks": 0, "viscosity_2d": 0.0})
+    r = cli("run", case, "--out", out, "--quiet")
+    assert r.returncode == 1
+    assert "2D filling with psi = 0 can stop on fine meshes" in r.stderr
+    assert "has no unique discharge increment" not in r.stderr
+    assert json.loads((out / "summary.json").read_text())["status"] == "failed"
