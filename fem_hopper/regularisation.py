@@ -25,7 +25,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from .case import Case, with_overrides
+from .case import Case
 from .errors import SolverError
 from .run import run
 from .wall_forces import wall_forces
@@ -65,16 +65,19 @@ def half_viscosity_effect(case: Case, model, forces: dict,
                           progress: Callable | None = None) -> dict:
     """Run ``case`` again with half of ``model.viscosity`` and compare its wall loads.
 
-    ``forces`` are the first run's segment forces by u1_bar (rounded to 9
-    digits), ``progress`` is called with each State of the second run. Returns the
-    half viscosity, :func:`force_change`'s fields and ``below_criterion``, or the
-    reason the second run stopped.
+    The second run is ``model``'s copy with half the viscosity
+    (``model.with_viscosity``), on the same mesh whatever made it. ``forces`` are
+    the first run's segment forces by u1_bar (rounded to 9 digits), ``progress``
+    is called with each State of the second run. Returns the half viscosity,
+    :func:`force_change`'s fields and ``below_criterion``, or the reason the second
+    run stopped (``half_run_failed``: where, and why).
     """
     half = 0.5 * model.viscosity
-    other_case = with_overrides(case, viscosity_2d=half)
+    other_model = model.with_viscosity(half)
+    other_case = other_model.case
     other = {}
     try:
-        for state, _, _ in run(other_case):
+        for state, _, _ in run(other_case, other_model):
             other[round(state.u1_bar, 9)] = segment_normal_forces(other_case, state)
             if progress is not None:
                 progress(state)

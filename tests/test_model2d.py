@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 from conftest import cli
 
-from fem_hopper.case import case_from_dict
+from fem_hopper.case import case_from_dict, with_overrides
+from fem_hopper.regularisation import force_change, half_viscosity_effect, segment_normal_forces
 from fem_hopper.run import run as run_case
 from fem_hopper.wedge.mesh import wedge_mesh, write_mesh
 from fem_hopper.wedge.model import WedgeFE, load_mesh
@@ -727,3 +728,27 @@ def test_where_the_walk_cannot_end_rate_independent_its_last_stage_may_stand():
     with pytest.raises(SolverError, match="cut-backs and a viscosity walk"):
         list(run_increments(_Hard(hard_reach=0.0, viscous_accept=4.0 ** -8), targets, 1e-10,
                             5, 2))
+
+
+def test_the_half_viscosity_check_runs_on_the_first_runs_mesh():
+    # a model on a mesh of its own (h = 0.4, not the case's default): the check's
+    # second run must be the same problem with half the viscosity, which a model
+    # built afresh on that mesh with half the viscosity solves independently
+    case = wedge_case(discharge={"u1_bar_max": 4.0, "steps": 4})
+    model = WedgeFE(case, h=0.4)
+    assert model.mesh.t.shape[1] != WedgeFE(case).mesh.t.shape[1]
+
+    def forces(c, m):
+        return {round(s.u1_bar, 9): segment_normal_forces(c, s) for s, _, _ in run_case(c, m)}
+
+    first = forces(case, model)
+    effect = half_viscosity_effect(case, model, first)
+    half = 0.5 * model.viscosity
+    fresh_case = with_overrides(case, viscosity_2d=half)
+    expected = force_change(first, forces(fresh_case, WedgeFE(fresh_case, h=0.4)))
+    assert effect["half_viscosity_2d"] == half
+    assert effect["states_compared"] == len(first) == expected["states_compared"]
+    # the same solves, so the same numbers to round-off (the segment change is
+    # ~1e-3 of the peak wall force here; 1e-9 relative leaves room for solver noise)
+    for key in ("segment_change_over_peak_wall_force", "total_change_over_peak_wall_force"):
+        assert effect[key] == pytest.approx(expected[key], rel=1e-9, abs=1e-12)

@@ -44,7 +44,7 @@ import numpy as np
 
 from fem_hopper.case import case_from_dict
 from fem_hopper.errors import SolverError
-from fem_hopper.regularisation import force_change, segment_normal_forces
+from fem_hopper.regularisation import half_viscosity_effect, segment_normal_forces
 from fem_hopper.run import check_case, model_for, run
 
 WALLS = (("10 full", 10.0, "full"), ("20 full", 20.0, "full"), ("phi reg", None, "regularised"))
@@ -111,8 +111,9 @@ def _gmsh_mesh(row, folder):
     return path
 
 
-def _run(case, h):
-    """(states, seconds, stopped) of one run; stopped is "" when it completed."""
+def run_case(case, h):
+    """(model, [(State, cut-backs)], seconds, stopped) of one run of ``case`` on the
+    mesh of size h (None: the default); stopped is "" when it completed."""
     model = model_for(case, h=h)
     t0 = time.perf_counter()
     states, stopped = [], ""
@@ -124,7 +125,7 @@ def _run(case, h):
     return model, states, time.perf_counter() - t0, stopped
 
 
-def _segments(case, states):
+def segments(case, states):
     """u1_bar -> N_bar of the 10 segments, for every state."""
     return {round(s.u1_bar, 9): segment_normal_forces(case, s) for s, _ in states}
 
@@ -143,7 +144,7 @@ def one_row(job):
         h = (row["N"] - 1) / 24 / {"h/2": 2, "h/4": 4}[mesh]
     case = case_from_dict(d)
     check_case(case)
-    model, states, seconds, stopped = _run(case, h)
+    model, states, seconds, stopped = run_case(case, h)
     last = states[-1][0] if states else None
     out = {"mesh": mesh, "theta_w": row["theta_w"], "mu": case.wall_friction,
            "wall_law": case.wall_law, "phi": row["phi"], "N": row["N"], "psi": row["psi"],
@@ -160,14 +161,10 @@ def one_row(job):
            "sigma_n_min_bar": min((float(np.nanmin(s.sigma_n_bar)) for s, _ in states),
                                   default=float("nan"))}
     if half and not stopped and hasattr(model, "viscosity"):
-        d2 = case_dict(row, {"viscosity_2d": 0.5 * model.viscosity})
-        d2["model"] = d["model"]
-        case2 = case_from_dict(d2)
-        _, states2, _, stopped2 = _run(case2, h)
-        if stopped2:
-            out["stopped"] = "the half-viscosity run: " + stopped2
+        change = half_viscosity_effect(case, model, segments(case, states))
+        if "half_run_failed" in change:
+            out["stopped"] = "the half-viscosity run: " + change["half_run_failed"]
         else:
-            change = force_change(_segments(case, states), _segments(case2, states2))
             for key, column in _HALF.items():
                 out[column] = f"{change[key]:.3e}"
     return out

@@ -17,7 +17,7 @@ the exact rate-independent wall pressure of a fully plastic section):
   the pointwise profile converges under refinement;
 * with ``--half``: the same run with half the viscosity, and the largest change
   of a wall segment force and of the total over the peak wall force
-  (``fem_hopper.regularisation.force_change``, the 1 % criterion of issue 15).
+  (``fem_hopper.regularisation.half_viscosity_effect``, the 1 % criterion of issue 15).
 
     python verification/sawtooth.py --jobs 2 --half --out verification/sawtooth.csv
     python verification/sawtooth.py --table verification/sawtooth.csv
@@ -32,15 +32,13 @@ from __future__ import annotations
 import argparse
 import csv
 import math
-import time
 from concurrent.futures import ProcessPoolExecutor
 
+import grid_2d
 import numpy as np
 
 from fem_hopper.case import case_from_dict
-from fem_hopper.errors import SolverError
-from fem_hopper.regularisation import force_change, segment_normal_forces
-from fem_hopper.run import model_for, run
+from fem_hopper.regularisation import half_viscosity_effect
 from fem_hopper.theory.radial import radial_field
 
 # (theta_w, mu, phi, N, psi): session 6's steady-discharge case, with psi = 10
@@ -93,17 +91,6 @@ def spread(ratios, profiles):
             "ratio_p95": float(np.percentile(r, 95)), "roughness": float(np.median(rough))}
 
 
-def _run(case, h):
-    model = model_for(case, h=h)
-    states, stopped = [], ""
-    t0 = time.perf_counter()
-    try:
-        states = [s for s, _, _ in run(case, model)]
-    except SolverError as exc:
-        stopped = f"{exc.where}: {exc}"
-    return model, states, time.perf_counter() - t0, stopped
-
-
 def one(job):
     """One (case, mesh, viscosity): its CSV row and its profiles at PROFILE_STATES."""
     (tw, mu, phi, n, psi), mesh, eta, half = job
@@ -111,8 +98,8 @@ def one(job):
     case = case_for(tw, mu, phi, n, psi, eta)
     field = radial_field(tw, mu, phi)
     reference = field.sigma_n_over_gamma_z / math.cos(math.radians(tw))
-    model, states, seconds, stopped = _run(case, h)
-    steady = [s for s in states if s.stage == "discharge" and STEADY[0] <= s.u1_bar <= STEADY[1]]
+    model, runs, seconds, stopped = grid_2d.run_case(case, h)
+    steady = [s for s, _ in runs if s.stage == "discharge" and STEADY[0] <= s.u1_bar <= STEADY[1]]
     out = {"theta_w": tw, "mu": mu, "phi": phi, "N": n, "psi": psi, "mesh": mesh,
            "triangles": model.mesh.t.shape[1], "viscosity_2d": eta, "completed": not stopped,
            "seconds": round(seconds, 1), "states": len(steady), "stopped": stopped}
@@ -124,14 +111,10 @@ def one(job):
             if round(s.u1_bar, 9) in PROFILE_STATES:
                 profiles[round(s.u1_bar, 9)] = np.interp(PROFILE_Z, z, r)
     if half and not stopped:
-        case2 = case_for(tw, mu, phi, n, psi, 0.5 * eta)
-        _, states2, _, stopped2 = _run(case2, h)
-        if stopped2:
-            out["stopped"] = "the half-viscosity run: " + stopped2
+        change = half_viscosity_effect(case, model, grid_2d.segments(case, runs))
+        if "half_run_failed" in change:
+            out["stopped"] = "the half-viscosity run: " + change["half_run_failed"]
         else:
-            change = force_change(
-                {round(s.u1_bar, 9): segment_normal_forces(case, s) for s in states},
-                {round(s.u1_bar, 9): segment_normal_forces(case2, s) for s in states2})
             out["half_segment_over_peak_wall_force"] = change["segment_change_over_peak_wall_force"]
             out["half_total_over_peak_wall_force"] = change["total_change_over_peak_wall_force"]
     return out, profiles

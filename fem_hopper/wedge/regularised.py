@@ -48,8 +48,8 @@ VISCOUS_WALK_ACCEPT = 4.0 ** -4
 
 
 class WedgeRegularised:
-    """material_at, material_for, start_paths, viscous_paths, regularisation_summary,
-    failure_hint."""
+    """material_at, material_for, start_paths, viscous_paths, with_viscosity,
+    regularisation_summary, failure_hint."""
 
     # a Duvaut-Lions ratio added to the model's own (0: the model): set on the
     # viscosity walk's copies only
@@ -117,6 +117,17 @@ class WedgeRegularised:
             return other
 
         return ((viscous, 1.0 / VISCOUS_WALK_STAGES),)
+
+    def with_viscosity(self, eta):
+        """A copy with the discharge viscosity ``eta`` (and a case that says so) on
+        the same mesh, for a second run beside this one's (the half-viscosity
+        check); it shares the set-up, read only, and has linear solvers of its own."""
+        other = copy.copy(self)
+        other.case = replace(self.case, viscosity_2d=eta)
+        other.viscosity = eta
+        other._linear_cache = {}
+        other._linear_evicted = {"analyses": 0, "fallbacks": 0}
+        return other
 
     def _variant(self, psi, c_factor=1.0):
         """A shallow copy with another psi and a factor on the regularising cohesion
