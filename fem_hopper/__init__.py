@@ -12,12 +12,14 @@ Layout (each room may import only the rooms above it in this list, and its own):
   progress on stderr (a bar on a terminal);
 * ``case``, ``newton``: a validated case file; Newton's method on one increment;
 * ``walks``: the walks to an increment that Newton cannot reach from its predictor
-  (the first one from associated flow; the driver's last resort along a viscosity);
+  (the first one from associated flow; the driver's last resort along a viscosity,
+  and in filling a relaxation at the load);
 * ``theory/``, ``increments``, ``model1d``, ``wedge/``, ``fe_key_results``: the
   closed-form references, the driver over the increments, the 1D and the 2D model,
   the key results of a 1D run;
 * ``run``, ``wall_forces``: wires a case to its model and runs it; the segment
   forces on the wall of a State;
+* ``vtk_files``: the VTU/PVD files of a State, for ParaView;
 * ``output``, ``plots``, ``regularisation``: the files of a run; the measured
   effect of the 2D discharge viscosity on a run's wall loads;
 * ``session``: one run of one case written into one folder (``run``, ``compare``);

@@ -18,7 +18,9 @@ a branch switch at a bifurcation (:func:`_branch_switch`); the State it yields
 carries the critical eigenvalue in ``branch_eigenvalue``. Failing that, a model
 with ``viscous_paths`` gets the failed step solved along a viscosity walk
 (:func:`fem_hopper.walks.viscous_walk`; its State has ``viscous_walk`` set), and
-the steps grow again after it (:func:`_after_cutbacks`). A model whose
+the steps grow again after it (:func:`_after_cutbacks`); in filling, where that walk
+would end the run, its last viscous stage is relaxed at the load
+(:func:`fem_hopper.walks.relax_at_load`; the State's ``relaxation_steps``). A model whose
 ``self_similar_start`` is true gets no cut-backs of its first increment
 (:func:`_self_similar`), only the walk. A model may offer ``start_paths``:
 families of models of the same problem (the 2D one from associated flow to its
@@ -201,10 +203,12 @@ def _after_cutbacks(newton, model, w, state, prev_state, at, start, target, done
     """The last resorts of an increment whose cut-backs are used up (``ds`` already
     halved past the step that failed, from ``at`` = (load, u1)): a branch switch
     over BRANCH_FRACTION of the target, else the failed step along the model's
-    viscosity walk. Returns (solution, load, u1, frac, ds, eigenvalue, q): q the
-    walk's ratio (None without a walk), eigenvalue that of a branch switch (None
-    without one); None to halve a grown step again; raises SolverError when all
-    failed.
+    viscosity walk. Returns (solution, load, u1, frac, ds, eigenvalue, q, relaxed):
+    q the walk's ratio (None without a walk), relaxed its relaxation steps at the
+    load (filling only, where the walk alone would end the run:
+    :func:`fem_hopper.walks.relax_at_load`), eigenvalue that of a branch switch
+    (None without one); None to halve a grown step again; raises SolverError when
+    all failed.
 
     After a walk the next step is tried at the same size and the steps grow again
     (the driver doubles them while ``grow``): the cut-backs had shrunk them
@@ -220,12 +224,17 @@ def _after_cutbacks(newton, model, w, state, prev_state, at, start, target, done
                            max_iterations)
     if found is not None:
         solution, eig = found
-        return solution, new_load, new_u1, frac, BRANCH_FRACTION, eig, None
-    solved = viscous_walk(newton, model, w, state, *failed, exc)
-    if solved is None and grow and 2 * ds > 0.5 ** max_cutbacks:
+        return solution, new_load, new_u1, frac, BRANCH_FRACTION, eig, None, 0
+    halve_again = grow and 2 * ds > 0.5 ** max_cutbacks
+    solved = viscous_walk(newton, model, w, state, *failed, exc,
+                          relax=target.filling and not halve_again)
+    if solved is None and halve_again:
         return None
     if solved is None:
-        walk = " and a viscosity walk" if getattr(model, "viscous_paths", ()) else ""
+        walk = ""
+        if getattr(model, "viscous_paths", ()):
+            walk = (" and a viscosity walk and a relaxation at the load" if target.filling
+                    else " and a viscosity walk")
         load, u1 = at
         raise SolverError(
             f"increment to load {failed[0]:.6g}, u1_bar {failed[1]:.6g} failed after "
@@ -233,8 +242,8 @@ def _after_cutbacks(newton, model, w, state, prev_state, at, start, target, done
             where=f"step {step + 1}, from u1_bar {u1:.6g} (load {load:.6g}) "
                   f"towards u1_bar {target.u1:.6g} (load {target.load:.6g})",
             kind="mechanism" if exc.mechanism else "solver", filling=target.filling) from None
-    solution, q = solved
-    return solution, *failed, failed_frac, 2 * ds, None, q
+    solution, q, relaxed = solved
+    return solution, *failed, failed_frac, 2 * ds, None, q, relaxed
 
 
 def run_increments(model, targets, tolerance, max_iterations, max_cutbacks,
@@ -279,7 +288,7 @@ def run_increments(model, targets, tolerance, max_iterations, max_cutbacks,
         last, prev_state = r["last"], r["prev_state"]
         first, start, done, ds, cuts = r["target"], r["start"], r["done"], r["ds"], r["cuts"]
         grow = r.get("grow", False)
-    branch, viscous = None, None
+    branch, viscous, relaxed = None, None, 0
     contact_cuts = 0   # halvings made for the current step's contact set
     for index in range(first, len(targets)):
         target = targets[index]
@@ -307,13 +316,15 @@ def run_increments(model, targets, tolerance, max_iterations, max_cutbacks,
                 if step == 0 and _self_similar(model):
                     # no cut-back (a smaller step repeats the same iterations
                     # scaled): only the walk
-                    solved = viscous_walk(newton, model, w, state, new_load, new_u1, exc)
+                    solved = viscous_walk(newton, model, w, state, new_load, new_u1, exc,
+                                          relax=True)
                     if solved is None:
                         walked = (f", and the start detour's steps were halved down to "
                                   f"{START_MIN_STEP:g} of the way"
                                   if getattr(model, "start_paths", ()) else "")
                         if getattr(model, "viscous_paths", ()):
-                            walked += ", and a viscosity walk did not reach it"
+                            walked += (", and a viscosity walk and a relaxation at "
+                                       "the load did not reach it")
                         raise SolverError(
                             f"first increment to load {new_load:.6g} failed: {exc}; it "
                             "starts from the virgin state of a self-similar problem, so a "
@@ -321,7 +332,7 @@ def run_increments(model, targets, tolerance, max_iterations, max_cutbacks,
                             f"cut-backs were not tried{walked}",
                             where="step 1, from the virgin state", kind="solver",
                             filling=True) from None
-                    (w_new, trial, its, res, seq), viscous = solved
+                    (w_new, trial, its, res, seq), viscous, relaxed = solved
                 else:
                     cuts += 1
                     ds *= 0.5
@@ -333,7 +344,7 @@ def run_increments(model, targets, tolerance, max_iterations, max_cutbacks,
                     if resort is None:
                         continue        # a grown step: halved again
                     (w_new, trial, its, res, seq), new_load, new_u1, frac, ds, branch, \
-                        viscous = resort
+                        viscous, relaxed = resort
                     grow = grow or viscous is not None
             model, newton, (w_new, trial, its, res, seq), settled, wanted, walk_q = _contact(
                 newton, model, w, state, new_load, new_u1, (w_new, trial, its, res, seq))
@@ -350,7 +361,7 @@ def run_increments(model, targets, tolerance, max_iterations, max_cutbacks,
                 model, newton = wanted, Newton(wanted, tolerance, max_iterations)
                 contact_cuts += 1
                 ds *= 0.5
-                viscous = None      # the smaller step is solved afresh
+                viscous, relaxed = None, 0      # the smaller step is solved afresh
                 continue
             contact_cuts = 0
             last = (w_new - w, new_load - load, new_u1 - u1)
@@ -367,8 +378,9 @@ def run_increments(model, targets, tolerance, max_iterations, max_cutbacks,
                 made = replace(made, branch_eigenvalue=branch)
                 branch = None
             if viscous is not None:
-                made = replace(made, viscous_walk=True, walk_viscous_ratio=viscous)
-                viscous = None
+                made = replace(made, viscous_walk=True, walk_viscous_ratio=viscous,
+                               relaxation_steps=relaxed)
+                viscous, relaxed = None, 0
             yield made, landed and target.recorded, cuts if landed else 0
             if checkpoint is not None:
                 checkpoint({"w": w, "state": state, "load": load, "u1": u1, "step": step,

@@ -1,4 +1,5 @@
-"""Write States to the output contract: summary.json, history.csv, profiles.csv, VTU.
+"""Write States to the output contract: summary.json, history.csv, profiles.csv, VTU
+(:mod:`fem_hopper.vtk_files`).
 
 The writer knows nothing of how a State was computed. Files are written as the
 run goes (one history row per converged increment, flushed; the profiles and a
@@ -32,10 +33,10 @@ import shutil
 import time
 from pathlib import Path
 
-import meshio
 import numpy as np
 
 from .theory.derived import derived
+from .vtk_files import write_pvd, write_vtu
 from .wall_forces import SEGMENTS, wall_forces, wall_totals
 
 HISTORY_COLUMNS = ("step", "stage", "u1", "u1_bar", "load_factor", "iterations", "residual",
@@ -48,7 +49,6 @@ AXIS_COLUMNS = ("step", "u1_bar", "z", "z_bar", "sigma_z", "sigma_x", "tau_xz", 
 PROFILE_COLUMNS = ("step", "u1_bar", "z", "z_bar", "w", "w_bar", "sigma_z", "sigma_x",
                    "sigma_y", "sigma_n", "tau_w", "sigma_z_bar", "sigma_x_bar", "sigma_y_bar",
                    "sigma_n_bar", "tau_w_bar", "zone")
-ZONE_CODES = {"elastic": 0, "passive": 1, "active": 2}
 OWN_OUTPUTS = ("summary.json", "history.csv", "profiles.csv", "axis.csv", "wall_forces.csv",
                "fields.pvd", "fields")
 
@@ -338,75 +338,3 @@ def _json(obj):
     if isinstance(obj, np.ndarray):
         return obj.tolist()
     return str(obj)
-
-
-def write_vtu(path, case, state, cols=None):
-    """A line mesh along z (x = y = 0) with the profile fields as point data, or for
-    the 2D model its triangles with the whole-domain fields (dimensional and _bar)."""
-    if state.fields is not None:
-        return _write_vtu_2d(path, case, state.fields)
-    cols = cols or wall_values(case, state)
-    n = len(state.z_bar)
-    points = np.zeros((n, 3))
-    points[:, 2] = cols["z"]
-    cells = [("line", np.column_stack([np.arange(n - 1), np.arange(1, n)]))]
-    data = {k: np.asarray(v, dtype=float) for k, v in cols.items()}
-    data["zone"] = np.array([ZONE_CODES[z] for z in state.zone], dtype=float)
-    if state.plastic_strain is not None:
-        data["plastic_strain"] = np.asarray(state.plastic_strain, dtype=float)
-    meshio.write(str(path), meshio.Mesh(points, cells, point_data=data))
-
-
-def _write_vtu_2d(path, case, fields):
-    sc, dsc = case.stress_scale, case.displacement_scale
-    data = {}
-    for name, v in fields["point_data"].items():
-        v = np.asarray(v, dtype=float)
-        if name == "plastic_strain":
-            data[name] = v
-            continue
-        scale = dsc if name == "displacement" else sc
-        data[name] = v * scale
-        data[name + "_bar"] = v
-        if name == "stress":
-            # ParaView's tensor filters take tension positive: the same tensor, negated
-            data["stress_tension_positive"] = -v * scale
-    cells = {k: [np.asarray(v, dtype=float)] for k, v in fields.get("cell_data", {}).items()}
-    meshio.write(str(path), meshio.Mesh(np.asarray(fields["points"]) * case.z1,
-                                        fields["cells"], point_data=data, cell_data=cells))
-    if "wall" in fields:
-        write_wall_vtu(wall_vtu_name(path), case, fields["wall"])
-
-
-def wall_vtu_name(path):
-    """The wall polyline's file beside a 2D state's: state_NNNN.vtu -> wall_NNNN.vtu."""
-    path = Path(path)
-    return path.with_name(path.name.replace("state_", "wall_", 1))
-
-
-def write_wall_vtu(path, case, wall):
-    """The 2D wall as a quadratic polyline: sigma_n and tau in Pa and _bar
-    (compression positive, the wall pressure and the friction drag on the wall)."""
-    sc = case.stress_scale
-    pd = wall["point_data"]
-    data = {"sigma_n": pd["sigma_n_bar"] * sc, "sigma_n_bar": pd["sigma_n_bar"],
-            "tau_w": pd["tau_w_bar"] * sc, "tau_w_bar": pd["tau_w_bar"], "z_bar": pd["z_bar"]}
-    meshio.write(str(path), meshio.Mesh(np.asarray(wall["points"]) * case.z1, wall["cells"],
-                                        point_data=data))
-
-
-def write_pvd(path, records, out=None):
-    """The collection of the recorded states, one timestep (u1_bar) each: part 0 the
-    state's VTU, part 1 its wall polyline where one was written (2D, ``out`` given:
-    ParaView opens the two parts as one multiblock dataset)."""
-    lines = ['<?xml version="1.0"?>',
-             '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">',
-             "  <Collection>"]
-    for u, name in records:
-        lines.append(f'    <DataSet timestep="{u:.12g}" group="" part="0" file="{name}"/>')
-        wall = wall_vtu_name(name)
-        if out is not None and wall != Path(name) and (Path(out) / wall).exists():
-            lines.append(f'    <DataSet timestep="{u:.12g}" group="" part="1" '
-                         f'file="{wall.as_posix()}"/>')
-    lines += ["  </Collection>", "</VTKFile>", ""]
-    Path(path).write_text("\n".join(lines))

@@ -126,7 +126,8 @@ def run_to_folder(case: Case, out, model=None, on_state: Callable | None = None,
                     unsettled.append(state.u1_bar)
                 if state.viscous_walk:
                     walks.append({"load": state.load_factor, "u1_bar": state.u1_bar,
-                                  "viscous_ratio": state.walk_viscous_ratio})
+                                  "viscous_ratio": state.walk_viscous_ratio,
+                                  "relaxation_steps": state.relaxation_steps})
                 if on_state is not None:
                     on_state(state)
     except SolverError as exc:

@@ -75,6 +75,10 @@ class State:
     # the walk's last viscous stage, with its Duvaut-Lions ratio q
     viscous_walk: bool = False
     walk_viscous_ratio: float = 0.0
+    # a filling increment that the walk did not reach, relaxed at its load: the number
+    # of viscous steps before the model's own solve converged (walks.relax_at_load;
+    # walk_viscous_ratio 0), else 0
+    relaxation_steps: int = 0
 
     def wall_pressure(self, wall_factor: float) -> np.ndarray:
         """sigma_n_bar at z_bar: the model's own, or wall_factor * sigma_x_bar."""

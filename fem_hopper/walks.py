@@ -8,8 +8,11 @@ associated flow to its own psi); :func:`viscous_walk` is the driver's last resor
 for an increment whose cut-backs failed, along the model's ``viscous_paths`` (a
 Duvaut-Lions viscosity walked down to none). The answer is the model's own solve
 at the end of the walk; the walk changes Newton's path, not the increment (with
-the one exception :func:`viscous_walk` states). The driver is
-:mod:`fem_hopper.increments`.
+the one exception :func:`viscous_walk` states). Where a filling increment's walk
+stalls, :func:`relax_at_load` holds the load while the last viscous stage relaxes,
+until the model's own solve converges from it: that changes the load path (a
+viscous step, held, then a rate-independent one), and is tried only where no
+answer was found. The driver is :mod:`fem_hopper.increments`.
 
 Example
 -------
@@ -151,20 +154,24 @@ def start_walk(newton, model, w0, state0, load, u1, guess, max_iterations, halve
     return out
 
 
-def viscous_walk(newton, model, w, state, load, u1, failed):
+def viscous_walk(newton, model, w, state, load, u1, failed, relax=False):
     """An increment whose plain solve and cut-backs failed, solved along the model's
     ``viscous_paths`` (the 2D model: a Duvaut-Lions viscosity walked down to none),
-    as :func:`start_walk` walks the start: ((w, trial, its, res, residuals), q), or
-    None (no such paths, or no answer). ``failed`` is the plain solve's
-    DivergedError (not repeated).
+    as :func:`start_walk` walks the start: ((w, trial, its, res, residuals), q,
+    relaxed), or None (no such paths, or no answer). ``failed`` is the plain
+    solve's DivergedError (not repeated).
 
     Each stage ``path(s)`` of the paths tells its ratio in ``walk_viscous_ratio``.
     The answer is the model's own rate-independent solve at the end of the walk
-    (q = 0) when it converges. When it does not, the last viscous stage reached
-    stands as the increment if its ratio q is at most the model's
+    (q = 0) when it converges (relaxed 0). When it does not, the last viscous stage
+    reached stands as the increment if its ratio q is at most the model's
     ``viscous_accept``: its stress then lies outside the yield surface by q/(1 + q)
     of that increment's plastic correction, which the next increment's return
-    takes back. The State says which (``viscous_walk``, ``walk_viscous_ratio``).
+    takes back. Failing that, and with ``relax`` (the driver's filling increments
+    that would otherwise end the run), that stage is relaxed at the same load
+    (:func:`relax_at_load`); relaxed is then the number of relaxation steps and q 0.
+    The State says which (``viscous_walk``, ``walk_viscous_ratio``,
+    ``relaxation_steps``).
 
     Why: on grid row h/2 30/30/30/15/0 (regularised wall) the filling increment to
     load 0.0104 failed at every cut-back, one point flipping between elastic and
@@ -180,11 +187,60 @@ def viscous_walk(newton, model, w, state, load, u1, failed):
     reached = []
     try:
         return start_walk(newton, model, w, state, load, u1, None, newton.max_iterations,
-                           paths=paths, failed=failed, reached=reached), 0.0
+                           paths=paths, failed=failed, reached=reached), 0.0, 0
     except DivergedError:
         pass
     if not reached:
         return None
     k, s, solved = reached[-1]
-    q = paths[k][0](s).walk_viscous_ratio
-    return (solved, q) if q <= getattr(model, "viscous_accept", 0.0) else None
+    stage = paths[k][0](s)
+    q = stage.walk_viscous_ratio
+    if q <= getattr(model, "viscous_accept", 0.0):
+        return solved, q, 0
+    if relax:
+        relaxed = relax_at_load(newton, model, stage, solved, load, u1)
+        if relaxed is not None:
+            return relaxed[0], 0.0, relaxed[1]
+    return None
+
+
+# the most viscous steps a relaxation at a fixed load takes before it gives up.
+# Measured (psi = 0, 2016 and 8064 triangles, theta_w 30, full wall mu 30,
+# phi 40; docs/models.md "Relaxation at a fixed load"): 5-10 steps
+RELAX_STEPS = 40
+
+
+def relax_at_load(newton, model, stage, solved, load, u1):
+    """((w, trial, its, res, residuals), steps): a viscous increment relaxed at its
+    load until the model's own rate-independent solve converges from it, or None.
+
+    ``solved`` is the viscous ``stage``'s answer at the increment's load, from the
+    increment's start. Each relaxation step commits the last answer as the
+    material state and first tries the model's own solve from it at the same load
+    (the answer when it converges: a rate-independent increment from an admissible
+    state at that load); else the stage takes one more viscous step from it,
+    which moves its stress towards the yield surface by 1/(1 + q) of the
+    overstress. Up to RELAX_STEPS steps. The load path is then: the load applied
+    to a Duvaut-Lions material of ratio q, held while it relaxes, the last step
+    rate independent. Where the direct increment has a solution this is another
+    path to a state of the same load; it is tried only where none was found.
+
+    Why: the filling of a cohesionless psi = 0 hopper on fine meshes (30/30/40/5/0
+    on 2016 triangles) stopped in its first increment: the start walk failed at
+    psi 10, the viscosity walk converged down to q = 0.0625 and no further.
+    Relaxed at q = 0.0625 the model's own solve converged after 5 steps (13
+    iterations), and the run filled and discharged.
+    """
+    w, trial = solved[0], solved[1]
+    viscous = Newton(stage, newton.tol, newton.max_iterations)
+    for steps in range(1, RELAX_STEPS + 1):
+        state = model.commit(trial, u1)
+        try:
+            return newton.solve(w, state, load, u1, predictor=w), steps
+        except DivergedError:
+            pass
+        try:
+            w, trial = viscous.solve(w, state, load, u1, predictor=w)[:2]
+        except DivergedError:
+            return None
+    return None

@@ -20,7 +20,7 @@ PACKAGE = Path(fem_hopper.__file__).resolve().parent
 RANK = {"errors": 0, "state": 0, "material": 0, "estimators": 0, "progress": 0, "case": 1,
         "newton": 1, "walks": 2,
         "theory": 3, "increments": 3, "model1d": 3, "wedge": 3, "fe_key_results": 3,
-        "run": 4, "wall_forces": 4, "output": 5, "plots": 5, "regularisation": 5, "session": 6,
+        "run": 4, "wall_forces": 4, "vtk_files": 4, "output": 5, "plots": 5, "regularisation": 5, "session": 6,
         "studies": 7, "verify": 8, "cli": 9, "__main__": 10, "__init__": 11}
 
 

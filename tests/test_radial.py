@@ -17,13 +17,12 @@ from scipy.optimize import brentq
 
 from fem_hopper.case import case_from_dict
 from fem_hopper.errors import SolverError
+from fem_hopper.theory.kinematics import flow_pattern, velocity_factor
 from fem_hopper.theory.radial import (
     _rhs,
     closed_form_cone_limit,
     cone_limit,
-    flow_pattern,
     radial_field,
-    velocity_factor,
     wall_angle,
 )
 from fem_hopper.verify.radial import residuals, vertical_balance

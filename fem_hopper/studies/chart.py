@@ -36,8 +36,9 @@ import numpy as np
 
 from ..case import read_toml
 from ..errors import CaseError, TheoryInvalidError
+from ..theory.kinematics import mass_flow
 from ..theory.model import key_results
-from ..theory.radial import mass_flow, radial_field
+from ..theory.radial import radial_field
 from .chart_fe import fe_point
 from .grid import AXES, case_of, en_discharge_max
 

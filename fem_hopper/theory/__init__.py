@@ -3,8 +3,9 @@
 Lives here: the paper's slice theory (:mod:`.slice_theory` with its elastic and
 plastic zones, stage 2 vectorised in :mod:`.stage2`, the deformation-theory
 variant), the theory run as a model that yields States (:mod:`.model`), the
-EN 1991-4 design-code loads (:mod:`.en1991`) and :func:`derived`, the
-quantities ``check`` and ``summary.json`` show. Normalised units, compression
+EN 1991-4 design-code loads (:mod:`.en1991`), the radial stress field
+(:mod:`.radial`) and the flow pattern its kinematics gives (:mod:`.kinematics`),
+and :func:`derived`, the quantities ``check`` and ``summary.json`` show. Normalised units, compression
 positive.
 
 May import: :mod:`fem_hopper.errors`, :mod:`fem_hopper.state`,

@@ -22,7 +22,8 @@ from __future__ import annotations
 
 from ..case import Case
 from .en1991 import en_loads
-from .radial import flow_pattern, radial_summary
+from .kinematics import flow_pattern
+from .radial import radial_summary
 
 
 def en_loads_of(case: Case) -> dict:

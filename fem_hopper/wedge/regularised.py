@@ -163,14 +163,15 @@ class WedgeRegularised:
         filling), or ""."""
         c = self.case
         if filling and c.psi == 0 and c.plasticity:
-            # measured (verification/sawtooth*.csv): 15/30/40/5/0 stops in its first
-            # increment on 14976 triangles where psi = 10 runs; 30/30/40/5/0 on 2016
-            # and runs on 528
+            # measured before the relaxation at the load (verification/sawtooth*.csv):
+            # 15/30/40/5/0 stopped in its first increment on 14976 triangles where
+            # psi = 10 ran; 30/30/40/5/0 on 2016, and ran on 528. Relaxed, both pass
+            # their first increment (docs/models.md)
             return (" (2D filling with psi = 0 can stop on fine meshes, where Newton finds "
-                    "no static state of the non-associated flow; the discharge viscosity "
-                    "does not act in filling; measured, a coarser mesh or psi = 10 ran "
-                    "where psi = 0 stopped: docs/models.md, \"2D on fine meshes with "
-                    "psi = 0\")")
+                    "no increment of the non-associated flow, even relaxed at the load; the "
+                    "discharge viscosity does not act in filling; measured, a coarser mesh "
+                    "or psi = 10 ran where psi = 0 stopped: docs/models.md, \"2D on fine "
+                    "meshes with psi = 0\")")
         if c.psi == 0 and c.plasticity and self.viscosity == 0:
             # measured: the default viscosity completes the grid's rows that stop
             return (" (2D with psi = 0 and viscosity_2d = 0 has no unique discharge "

@@ -1,0 +1,97 @@
+"""The VTU/PVD files of a run, for ParaView: one VTU per recorded State, the 2D wall
+as its own polyline, and the collection (``fields.pvd``) with u1_bar as time.
+
+Compression positive in every field; ``stress_tension_positive`` is the same tensor
+negated, for ParaView's tensor filters. Fields without ``_bar`` are SI (m, Pa).
+
+Example
+-------
+The 2D wall's file sits beside its state's:
+
+>>> from fem_hopper.vtk_files import wall_vtu_name
+>>> wall_vtu_name("fields/state_0003.vtu").as_posix()
+'fields/wall_0003.vtu'
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import meshio
+import numpy as np
+
+# the 1D zone labels as numbers, for a VTU's point data
+ZONE_CODES = {"elastic": 0, "passive": 1, "active": 2}
+
+
+def write_vtu(path, case, state, cols):
+    """A line mesh along z (x = y = 0) with the profile fields ``cols`` (name ->
+    values at ``state.z_bar``: :func:`fem_hopper.output.wall_values`) as point data,
+    or for the 2D model its triangles with the whole-domain fields (dimensional and
+    _bar; ``cols`` unused)."""
+    if state.fields is not None:
+        return _write_vtu_2d(path, case, state.fields)
+    n = len(state.z_bar)
+    points = np.zeros((n, 3))
+    points[:, 2] = cols["z"]
+    cells = [("line", np.column_stack([np.arange(n - 1), np.arange(1, n)]))]
+    data = {k: np.asarray(v, dtype=float) for k, v in cols.items()}
+    data["zone"] = np.array([ZONE_CODES[z] for z in state.zone], dtype=float)
+    if state.plastic_strain is not None:
+        data["plastic_strain"] = np.asarray(state.plastic_strain, dtype=float)
+    meshio.write(str(path), meshio.Mesh(points, cells, point_data=data))
+
+
+def _write_vtu_2d(path, case, fields):
+    sc, dsc = case.stress_scale, case.displacement_scale
+    data = {}
+    for name, v in fields["point_data"].items():
+        v = np.asarray(v, dtype=float)
+        if name == "plastic_strain":
+            data[name] = v
+            continue
+        scale = dsc if name == "displacement" else sc
+        data[name] = v * scale
+        data[name + "_bar"] = v
+        if name == "stress":
+            # ParaView's tensor filters take tension positive: the same tensor, negated
+            data["stress_tension_positive"] = -v * scale
+    cells = {k: [np.asarray(v, dtype=float)] for k, v in fields.get("cell_data", {}).items()}
+    meshio.write(str(path), meshio.Mesh(np.asarray(fields["points"]) * case.z1,
+                                        fields["cells"], point_data=data, cell_data=cells))
+    if "wall" in fields:
+        write_wall_vtu(wall_vtu_name(path), case, fields["wall"])
+
+
+def wall_vtu_name(path):
+    """The wall polyline's file beside a 2D state's: state_NNNN.vtu -> wall_NNNN.vtu."""
+    path = Path(path)
+    return path.with_name(path.name.replace("state_", "wall_", 1))
+
+
+def write_wall_vtu(path, case, wall):
+    """The 2D wall as a quadratic polyline: sigma_n and tau in Pa and _bar
+    (compression positive, the wall pressure and the friction drag on the wall)."""
+    sc = case.stress_scale
+    pd = wall["point_data"]
+    data = {"sigma_n": pd["sigma_n_bar"] * sc, "sigma_n_bar": pd["sigma_n_bar"],
+            "tau_w": pd["tau_w_bar"] * sc, "tau_w_bar": pd["tau_w_bar"], "z_bar": pd["z_bar"]}
+    meshio.write(str(path), meshio.Mesh(np.asarray(wall["points"]) * case.z1, wall["cells"],
+                                        point_data=data))
+
+
+def write_pvd(path, records, out=None):
+    """The collection of the recorded states, one timestep (u1_bar) each: part 0 the
+    state's VTU, part 1 its wall polyline where one was written (2D, ``out`` given:
+    ParaView opens the two parts as one multiblock dataset)."""
+    lines = ['<?xml version="1.0"?>',
+             '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">',
+             "  <Collection>"]
+    for u, name in records:
+        lines.append(f'    <DataSet timestep="{u:.12g}" group="" part="0" file="{name}"/>')
+        wall = wall_vtu_name(name)
+        if out is not None and wall != Path(name) and (Path(out) / wall).exists():
+            lines.append(f'    <DataSet timestep="{u:.12g}" group="" part="1" '
+                         f'file="{wall.as_posix()}"/>')
+    lines += ["  </Collection>", "</VTKFile>", ""]
+    Path(path).write_text("\n".join(lines))
