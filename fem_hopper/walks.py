@@ -198,49 +198,58 @@ def viscous_walk(newton, model, w, state, load, u1, failed, relax=False):
     if q <= getattr(model, "viscous_accept", 0.0):
         return solved, q, 0
     if relax:
-        relaxed = relax_at_load(newton, model, stage, solved, load, u1)
+        path, ds = paths[k]
+        relaxed = relax_at_load(newton, model, path, s, ds, solved, load, u1)
         if relaxed is not None:
             return relaxed[0], 0.0, relaxed[1]
     return None
 
 
 # the most viscous steps a relaxation at a fixed load takes before it gives up.
-# Measured (psi = 0, 2016 and 8064 triangles, theta_w 30, full wall mu 30,
-# phi 40; docs/models.md "Relaxation at a fixed load"): 5-10 steps
+# Measured (psi = 0; docs/models.md, "In filling, where the walk stalls"): 6 and 9
+# steps (30/30/40/5/0 on 2016 and 8064 triangles), 3 (15/30/40/5/0 on 14976)
 RELAX_STEPS = 40
 
 
-def relax_at_load(newton, model, stage, solved, load, u1):
+def relax_at_load(newton, model, path, s, ds, solved, load, u1):
     """((w, trial, its, res, residuals), steps): a viscous increment relaxed at its
     load until the model's own rate-independent solve converges from it, or None.
 
-    ``solved`` is the viscous ``stage``'s answer at the increment's load, from the
-    increment's start. Each relaxation step commits the last answer as the
-    material state and first tries the model's own solve from it at the same load
-    (the answer when it converges: a rate-independent increment from an admissible
-    state at that load); else the stage takes one more viscous step from it,
-    which moves its stress towards the yield surface by 1/(1 + q) of the
-    overstress. Up to RELAX_STEPS steps. The load path is then: the load applied
-    to a Duvaut-Lions material of ratio q, held while it relaxes, the last step
-    rate independent. Where the direct increment has a solution this is another
-    path to a state of the same load; it is tried only where none was found.
+    ``solved`` is the answer of the viscous stage ``path(s)`` at the increment's
+    load, from the increment's start (the last stage a walk in steps ``ds`` of s
+    reached). Each relaxation step commits the last answer as the material state
+    and first tries the model's own solve from it at the same load (the answer
+    when it converges: a rate-independent increment from an admissible state at
+    that load); else the stage takes one more viscous step from it, which moves its
+    stress towards the yield surface. A viscous step that fails is tried again one
+    stage more viscous (s + ds: q four times larger in the 2D walk), and so on up
+    to s = 1. Up to RELAX_STEPS steps. The load path is then: the load applied to a
+    Duvaut-Lions material, held while it relaxes, the last step rate independent.
+    Where the direct increment has a solution this is another path to a state of
+    the same load; it is tried only where none was found.
 
     Why: the filling of a cohesionless psi = 0 hopper on fine meshes (30/30/40/5/0
     on 2016 triangles) stopped in its first increment: the start walk failed at
     psi 10, the viscosity walk converged down to q = 0.0625 and no further.
-    Relaxed at q = 0.0625 the model's own solve converged after 5 steps (13
-    iterations), and the run filled and discharged.
+    Relaxed at q = 0.0625 the model's own solve converged after 6 steps (13
+    iterations), and the run filled and discharged. On 30294 triangles (30/20/30/5/0)
+    the walk reached q = 0.0156, whose first relaxation step did not converge.
     """
     w, trial = solved[0], solved[1]
-    viscous = Newton(stage, newton.tol, newton.max_iterations)
+    viscous = Newton(path(s), newton.tol, newton.max_iterations)
     for steps in range(1, RELAX_STEPS + 1):
         state = model.commit(trial, u1)
         try:
             return newton.solve(w, state, load, u1, predictor=w), steps
         except DivergedError:
             pass
-        try:
-            w, trial = viscous.solve(w, state, load, u1, predictor=w)[:2]
-        except DivergedError:
-            return None
+        while True:
+            try:
+                w, trial = viscous.solve(w, state, load, u1, predictor=w)[:2]
+                break
+            except DivergedError:
+                if s >= 1.0:
+                    return None
+                s = min(1.0, s + ds)
+                viscous = Newton(path(s), newton.tol, newton.max_iterations)
     return None

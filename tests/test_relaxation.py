@@ -116,6 +116,39 @@ def test_a_filling_increment_out_of_newtons_reach_is_relaxed_to_the_closed_form(
     assert abs(s.plastic_strain[0] - p_star(LOAD)) <= 1e-10
 
 
+class Escalating(Springs):
+    """Stages below q = 1 converge from the virgin state only (as on 30k triangles,
+    where the first relaxation step at the walk's last q did not converge)."""
+
+    def evaluate(self, w, state, load):
+        if 0.0 < self.q < 1.0 and state["p"] != 0.0:
+            return np.full(1, np.nan), 1.0, {"p": state["p"]}
+        return super().evaluate(w, state, load)
+
+    @property
+    def viscous_paths(self):
+        def path(s):
+            if s == 0.0:
+                return self
+            stage = Escalating(self.reach, 4.0 ** (-8 * (1 - s)))
+            stage.walk_viscous_ratio = stage.q
+            return stage
+        return ((path, 1 / 8),)
+
+
+def test_a_relaxation_step_that_fails_is_taken_more_viscous():
+    # the walk's last stage is q = 1/4; its relaxation steps fail, q = 1 (the next
+    # stage up) converges: the shortfall then shrinks by r/(1 + r), r = 1 + k2/k1
+    reach = 1e-3
+    s = _run(Escalating(reach))[-1]
+    assert abs(s.w_bar[0] - (LOAD - Y) / K1) <= 1e-10 and s.walk_viscous_ratio == 0.0
+    r0, r1 = STALL_Q * (1 + K2 / K1), 1.0 * (1 + K2 / K1)
+    e, n = p_star(LOAD) * r0 / (1 + r0), 1
+    while e > reach:
+        e, n = e * r1 / (1 + r1), n + 1
+    assert s.relaxation_steps == n == 35
+
+
 def test_relaxation_is_for_filling_only():
     # the same increment as a discharge target: a discharge increment's viscosity is
     # the outlet's own, so its walk's stage is not relaxed, and the run stops saying
