@@ -560,7 +560,8 @@ def test_discharge_passes_a_bifurcation_by_a_branch_switch(tmp_path):
     # to its rate-independent answer (summary.json viscous_walks, session 9) and
     # the path from there is the first one's (the 1e-3 bar tells the two apart)
     assert switches[0]["u1_bar"] == pytest.approx(5.3252, abs=1e-3)
-    assert summary["viscous_walks"] == [{"load": 1.0, "u1_bar": 4.302, "viscous_ratio": 0.0}]
+    assert summary["viscous_walks"] == [{"load": 1.0, "u1_bar": 4.302, "viscous_ratio": 0.0,
+                                         "relaxation_steps": 0}]
     import csv
     hist = list(csv.DictReader((tmp_path / "o" / "history.csv").read_text().splitlines()))
     u = [float(h["u1_bar"]) for h in hist]

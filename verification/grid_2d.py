@@ -24,9 +24,9 @@ the largest segment force of the run (the 1 % criterion of issue 15).
 
 The shipped ``verification/grid_2d.csv`` ran ``--meshes h,h/2 --half`` and
 ``--meshes h/4,gmsh`` (without the half-viscosity runs, which double the fine
-meshes' hour) and joined the two. Row ``gmsh 30/30/30/15/0``, which stopped in
-filling, was run again after the relaxation at the load (session 11; its seconds with
-other jobs on the machine) and replaced: the relaxation acts only where a run would
+meshes' hour) and joined the two. Rows ``h/4 30/30/30/15/0`` and ``gmsh
+30/30/30/15/0``, which stopped in filling, were run again after the relaxation at the
+load (session 11; their seconds with other jobs on the machine) and replaced: the relaxation acts only where a run would
 stop, and the 48 default-mesh rows run again gave the same increments, cut-backs and
 Newton iterations.
 
