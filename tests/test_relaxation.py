@@ -81,7 +81,8 @@ class Springs:
         def path(s):
             if s == 0.0:
                 return self
-            stage = Springs(self.reach, 4.0 ** (-8 * (1 - s)))
+            # a stage of the same kind as the model (Escalating's stages escalate too)
+            stage = type(self)(self.reach, 4.0 ** (-8 * (1 - s)))
             stage.walk_viscous_ratio = stage.q
             return stage
         return ((path, 1 / 8),)
@@ -124,16 +125,6 @@ class Escalating(Springs):
         if 0.0 < self.q < 1.0 and state["p"] != 0.0:
             return np.full(1, np.nan), 1.0, {"p": state["p"]}
         return super().evaluate(w, state, load)
-
-    @property
-    def viscous_paths(self):
-        def path(s):
-            if s == 0.0:
-                return self
-            stage = Escalating(self.reach, 4.0 ** (-8 * (1 - s)))
-            stage.walk_viscous_ratio = stage.q
-            return stage
-        return ((path, 1 / 8),)
 
 
 def test_a_relaxation_step_that_fails_is_taken_more_viscous():
