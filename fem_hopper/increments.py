@@ -317,7 +317,7 @@ def run_increments(model, targets, tolerance, max_iterations, max_cutbacks,
                     # no cut-back (a smaller step repeats the same iterations
                     # scaled): only the walk
                     solved = viscous_walk(newton, model, w, state, new_load, new_u1, exc,
-                                          relax=True)
+                                          relax=target.filling)
                     if solved is None:
                         walked = (f", and the start detour's steps were halved down to "
                                   f"{START_MIN_STEP:g} of the way"

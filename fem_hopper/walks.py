@@ -193,12 +193,11 @@ def viscous_walk(newton, model, w, state, load, u1, failed, relax=False):
     if not reached:
         return None
     k, s, solved = reached[-1]
-    stage = paths[k][0](s)
-    q = stage.walk_viscous_ratio
+    path, ds = paths[k]
+    q = path(s).walk_viscous_ratio
     if q <= getattr(model, "viscous_accept", 0.0):
         return solved, q, 0
     if relax:
-        path, ds = paths[k]
         relaxed = relax_at_load(newton, model, path, s, ds, solved, load, u1)
         if relaxed is not None:
             return relaxed[0], 0.0, relaxed[1]
