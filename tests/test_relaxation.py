@@ -94,13 +94,16 @@ def _run(model, filling=True):
                                             1e-12, 20, 0)]
 
 
-def closed_form_steps(reach, q=STALL_Q):
+def closed_form_steps(reach, q=STALL_Q, q_relax=None):
     """Relaxation steps: the first n >= 1 whose state is within reach of p* (the
-    stage from the virgin state leaves p* r/(1 + r) to go, each step times r/(1 + r))."""
-    r = q * (1 + K2 / K1)
-    e, n = p_star(LOAD) * r / (1 + r), 1
+    stage of ratio q from the virgin state leaves p* r/(1 + r) to go, each step of
+    ratio q_relax (default q) times r/(1 + r) with its own r = q (1 + k2/k1))."""
+    def shrink(ratio):
+        r = ratio * (1 + K2 / K1)
+        return r / (1 + r)
+    e, n = p_star(LOAD) * shrink(q), 1
     while e > reach:
-        e, n = e * r / (1 + r), n + 1
+        e, n = e * shrink(q if q_relax is None else q_relax), n + 1
     return n
 
 
@@ -133,11 +136,7 @@ def test_a_relaxation_step_that_fails_is_taken_more_viscous():
     reach = 1e-3
     s = _run(Escalating(reach))[-1]
     assert abs(s.w_bar[0] - (LOAD - Y) / K1) <= 1e-10 and s.walk_viscous_ratio == 0.0
-    r0, r1 = STALL_Q * (1 + K2 / K1), 1.0 * (1 + K2 / K1)
-    e, n = p_star(LOAD) * r0 / (1 + r0), 1
-    while e > reach:
-        e, n = e * r1 / (1 + r1), n + 1
-    assert s.relaxation_steps == n == 35
+    assert s.relaxation_steps == closed_form_steps(reach, STALL_Q, 1.0) == 35
 
 
 def test_relaxation_is_for_filling_only():
