@@ -200,7 +200,8 @@ def cmd_verify(args):
 
 
 def cmd_mesh(args):
-    case = load_case(args.case)
+    # the case's own [model] mesh may be the file this makes: it need not exist
+    case = load_case(args.case, mesh_file=False)
     if args.h is not None and not args.h > 0:
         return _err(f"--h {args.h:g} is not > 0 (element size in metres)")
     out = Path(args.output)

@@ -108,7 +108,7 @@ def history_row(case, state):
         "load_factor": state.load_factor, "iterations": state.iterations,
         "residual": state.residual, "eta_bar": state.eta_bar, "xi_bar": state.xi_bar,
         "sigma_n_max_bar": float(sn[i]), "z_bar_at_sigma_n_max": float(state.z_bar[i]),
-        "sigma_n_xi_bar": sn_xi, "sigma_z_bottom_bar": float(state.sigma_z_bar[0]),
+        "sigma_n_xi_bar": sn_xi, "sigma_z_bottom_bar": state.sigma_z_bottom_bar,
         "passive_fraction": passive_fraction(state.z_bar[ok], state.zone[ok]),
         **dict(zip(("N_bar_wall", "T_bar_wall", "sigma_n_segment_max_bar"),
                    wall_totals(case, state))),

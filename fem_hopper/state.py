@@ -79,6 +79,15 @@ class State:
     # of viscous steps before the model's own solve converged (walks.relax_at_load;
     # walk_viscous_ratio 0), else 0
     relaxation_steps: int = 0
+    # the outlet's mean vertical pressure, from its reactions (the 2D model); nan: the
+    # slice models, whose sigma_z_bar[0] is the section's mean at the outlet
+    sigma_z_outlet_bar: float = float("nan")
+
+    @property
+    def sigma_z_bottom_bar(self) -> float:
+        """The mean vertical stress on the outlet (compression positive)."""
+        return (self.sigma_z_outlet_bar if np.isfinite(self.sigma_z_outlet_bar)
+                else float(self.sigma_z_bar[0]))
 
     def wall_pressure(self, wall_factor: float) -> np.ndarray:
         """sigma_n_bar at z_bar: the model's own, or wall_factor * sigma_x_bar."""

@@ -195,3 +195,20 @@ def test_1d_runs_report_the_theory_key_results_read_off_their_states(case_file, 
         assert abs(fe[key] / theory[key] - 1) <= 0.05, key
     assert 0 <= fe["u1_bar_fully_passive_reached"] - theory["u1_bar_fully_passive"] \
         <= u_max / 200
+
+
+def test_mesh_makes_the_mesh_its_case_names(tmp_path):
+    # session 11: `fem-hopper mesh CASE` refused a case whose [model] mesh was the
+    # file it was asked to make ("[model] mesh = 'fine.msh' is not a readable file")
+    case = write_case(tmp_path / "fine.toml", merged(
+        **{**WEDGE_2D, "model": {"kind": "2d", "mesh": "fine.msh"}}))
+    assert cli("check", case).returncode == 2
+    r = cli("mesh", case, "-o", tmp_path / "fine.msh", "--half", "--h", "0.5")
+    assert r.returncode == 0, r.stderr
+    r = cli("run", case, "--out", tmp_path / "out", "--quiet")
+    assert r.returncode == 0, r.stderr
+    # the rest of the case is still validated
+    bad = write_case(tmp_path / "bad.toml", merged(
+        hopper={"z2": 0.5}, model={"kind": "2d", "mesh": "none.msh"}))
+    r = cli("mesh", bad, "-o", tmp_path / "none.msh")
+    assert r.returncode == 2 and "z2 = 0.5 is not > z1" in r.stderr

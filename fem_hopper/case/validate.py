@@ -309,8 +309,11 @@ def read_toml(path: str | Path, what: str = "case file") -> dict:
         raise CaseError(f"{path.name}: TOML syntax error: {exc}") from None
 
 
-def load_case(path: str | Path) -> Case:
+def load_case(path: str | Path, mesh_file: bool = True) -> Case:
     """Read and validate the TOML case file at ``path``.
+
+    ``mesh_file=False`` leaves ``[model] mesh`` out (the Case's mesh is None):
+    ``fem-hopper mesh`` makes the case's mesh, which need not exist yet.
 
     Raises
     ------
@@ -318,7 +321,10 @@ def load_case(path: str | Path) -> Case:
         Unreadable file, TOML syntax error (with its line) or invalid value.
     """
     path = Path(path)
-    return case_from_dict(read_toml(path), source=path.name, base_dir=path.parent)
+    data = read_toml(path)
+    if not mesh_file and isinstance(data.get("model"), dict):
+        data["model"] = {k: v for k, v in data["model"].items() if k != "mesh"}
+    return case_from_dict(data, source=path.name, base_dir=path.parent)
 
 
 def with_overrides(case: Case, **changes) -> Case:

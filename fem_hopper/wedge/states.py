@@ -12,6 +12,7 @@ import math
 
 import numpy as np
 from scipy.spatial import cKDTree
+from skfem import BilinearForm, ElementTriP2, FacetBasis
 
 from ..material.mohr_coulomb import equivalent_plastic_strain
 from ..state import Increment, State, interfaces
@@ -71,7 +72,41 @@ class WedgeStates:
                      plastic_strain=ep, residuals=inc.residuals, sigma_n_bar=p_wall[order],
                      fields=fields, corner_z_bar=CORNER_Z_BAR, wall_p2=True,
                      plastic_fraction=plastic, contact_settled=inc.contact_settled,
-                     wall_mobilised=mobilised[order])
+                     wall_mobilised=mobilised[order], sigma_z_outlet_bar=self.outlet_pressure(R))
+
+    def outlet_pressure(self, R):
+        """The outlet's mean vertical pressure (compression positive), from its reactions.
+
+        The slice models' sigma_z at z1 is the section's mean vertical stress,
+        which the outlet carries. In 2D the nodal stress at the wall's outlet
+        corner (a singularity) is no estimate of it: it read -0.2 gamma z1 in
+        discharge. Instead it is read as sigma_n is at the wall: the outlet's
+        nodal reactions against its outward normal (0, -1), R_z, over the outlet
+        length they stand for (Simpson's weights on each P2 edge), the corner
+        node left out because it carries the wall's reaction too.
+        """
+        if getattr(self, "_outlet", None) is None:
+            self._outlet = self._outlet_nodes()
+        iz, m = self._outlet
+        return float(R[iz].sum() / m.sum())
+
+    def _outlet_nodes(self):
+        """The outlet's vertical dofs without the corners, and their lumped lengths."""
+        facets = self.mesh.boundaries["outlet"]
+        fb = FacetBasis(self.mesh, ElementTriP2(), facets=facets)
+
+        @BilinearForm
+        def mass(u, v, _):
+            return u * v
+
+        scalar = np.unique(fb.get_dofs(facets).flatten())
+        lumped = np.asarray(mass.assemble(fb).tocsr()[scalar].sum(axis=1)).ravel()
+        xz = fb.doflocs[:, scalar]
+        corner = np.isclose(np.abs(xz[0]), self.tan_w * xz[1])
+        vec = {tuple(np.round(p, 12)): i for i, p in enumerate(self.basis.doflocs.T)
+               if i % 2 == 1}
+        iz = np.array([vec[tuple(np.round(p, 12))] for p in xz[:, ~corner].T])
+        return iz, lumped[~corner]
 
     def _mobilised(self, u):
         """tan(mu) g at every wall P2 point (g the friction law's mobilised fraction
