@@ -169,7 +169,8 @@ def _effect_line(effect):
     return (f"--check-regularisation: half the viscosity moves a wall segment force by "
             f"{100 * x:.3g} % of the peak wall force (segment {effect['segment']}, u1_bar "
             f"{effect['at_u1_bar']:.4g}; criterion {100 * effect['criterion']:g} %: "
-            f"{'met' if effect['below_criterion'] else 'NOT met'})")
+            f"{'met' if effect['below_criterion'] else 'NOT met'}), the largest segment "
+            f"force it reaches by {100 * effect['envelope_change_over_peak_wall_force']:.3g} %")
 
 
 def cmd_verify(args):

@@ -65,7 +65,7 @@ import numpy as np
 from .errors import DivergedError, SolverError
 from .newton import Newton, sparse_correction
 from .state import Increment, State
-from .walks import START_MIN_STEP, start_walk, viscous_walk
+from .walks import START_MIN_STEP, rescaled_increment, start_walk, viscous_walk
 
 __all__ = ["Newton", "Target", "loading_programme", "run_increments", "sparse_correction"]
 
@@ -120,8 +120,9 @@ CONTACT_PASSES = 6
 CONTACT_CUTBACKS = 3
 
 
-def _contact(newton, model, w, state, load, u1, solved):
-    """(model, newton, solution, settled, wanted, q) after the model's contact active set.
+def _contact(newton, model, w, state, load, u1, solved, relax=False):
+    """(model, newton, solution, settled, wanted, q, relaxed) after the model's contact
+    active set.
 
     A model with ``contact_update`` (the 2D wall: Signorini contact) is asked, after
     each converged solve, whether the solution releases or re-contacts a node; if so
@@ -129,33 +130,37 @@ def _contact(newton, model, w, state, load, u1, solved):
     (predictor: the last solution, projected onto its contact), up to CONTACT_PASSES
     times; a re-solve that fails is tried once more along the set's viscosity walk
     (:func:`fem_hopper.walks.viscous_walk`), and q is then the walk's ratio (None
-    without a walk). A re-solve that fails, or a set that has not settled by then,
+    without a walk); with ``relax`` (a self-similar first increment that was itself
+    relaxed, whose contact set its rescalings keep through filling) that walk may
+    relax at the load, and relaxed counts its steps. A re-solve that fails, or a set
+    that has not settled by then,
     keeps the last converged model and solution: a node that flips every pass stays
     as it was. ``wanted`` is the model whose re-solve failed (None otherwise): the
     driver may retry a smaller increment with it.
     """
     if not hasattr(model, "contact_update"):
-        return model, newton, solved, True, None, None
-    walk_q = None
+        return model, newton, solved, True, None, None, 0
+    walk_q, relaxed = None, 0
     for _ in range(CONTACT_PASSES):
         other = model.contact_update(solved[0], solved[1], load)
         if other is None:
-            return model, newton, solved, True, None, walk_q
+            return model, newton, solved, True, None, walk_q, relaxed
         trial_newton = Newton(other, newton.tol, newton.max_iterations)
         try:
             again = trial_newton.solve(w, state, load, u1,
                                        predictor=other.contact_project(solved[0]))
         except DivergedError as exc:
             # the set's own increment along the viscosity walk
-            walked = viscous_walk(trial_newton, other, w, state, load, u1, exc)
+            walked = viscous_walk(trial_newton, other, w, state, load, u1, exc, relax=relax)
             if walked is None:
-                return model, newton, solved, False, other, walk_q
+                return model, newton, solved, False, other, walk_q, relaxed
             again, walk_q = walked[0], max(walk_q or 0.0, walked[1])
+            relaxed += walked[2]
         model, newton = other, trial_newton
         solved = (again[0], again[1], solved[2] + again[2], again[3],
                   list(solved[4]) + list(again[4]))
     settled = model.contact_update(solved[0], solved[1], load) is None
-    return model, newton, solved, settled, None, walk_q
+    return model, newton, solved, settled, None, walk_q, relaxed
 
 
 def _self_similar(model):
@@ -288,10 +293,15 @@ def run_increments(model, targets, tolerance, max_iterations, max_cutbacks,
         last, prev_state = r["last"], r["prev_state"]
         first, start, done, ds, cuts = r["target"], r["start"], r["done"], r["ds"], r["cuts"]
         grow = r.get("grow", False)
+    # (load, w, committed state, settled) of a self-similar first increment not the
+    # model's own solve, whose rescalings the rest of filling is (rescaled_increment)
+    scaled_from = None if resume is None else resume.get("scaled_from")
     branch, viscous, relaxed = None, None, 0
     contact_cuts = 0   # halvings made for the current step's contact set
     for index in range(first, len(targets)):
         target = targets[index]
+        if not target.filling:
+            scaled_from = None
         if index != first or resume is None:
             start = (load, u1)
             done, ds, cuts, grow = 0.0, 1.0, 0, False
@@ -300,6 +310,7 @@ def run_increments(model, targets, tolerance, max_iterations, max_cutbacks,
             new_load, new_u1 = _towards(start, target, frac)
             guess = None if predictor == "tangent" else _secant(w, last, new_load - load,
                                                                 new_u1 - u1)
+            rescaled = False
             try:
                 if step == 0:
                     # from the virgin state: the model's own way into the first
@@ -309,6 +320,10 @@ def run_increments(model, targets, tolerance, max_iterations, max_cutbacks,
                     w_new, trial, its, res, seq = start_walk(
                         newton, model, w, state, new_load, new_u1, guess,
                         2 * max_iterations, halve=_self_similar(model))
+                elif scaled_from is not None and target.filling:
+                    w_new, trial, its, res, seq = rescaled_increment(newton, model, scaled_from,
+                                                                     new_load, new_u1)
+                    rescaled = True
                 else:
                     w_new, trial, its, res, seq = newton.solve(
                         w, state, new_load, new_u1, predictor=guess)
@@ -346,8 +361,20 @@ def run_increments(model, targets, tolerance, max_iterations, max_cutbacks,
                     (w_new, trial, its, res, seq), new_load, new_u1, frac, ds, branch, \
                         viscous, relaxed = resort
                     grow = grow or viscous is not None
-            model, newton, (w_new, trial, its, res, seq), settled, wanted, walk_q = _contact(
-                newton, model, w, state, new_load, new_u1, (w_new, trial, its, res, seq))
+            if rescaled:
+                # its wall reactions are the first increment's scaled: that contact
+                # set, settled or not, is the answer again (a re-solve would leave
+                # the rescaling)
+                settled, wanted, walk_q = scaled_from[3], None, None
+            else:
+                # a relaxed self-similar first increment's contact set is kept by the
+                # rest of filling: it may be relaxed to settle
+                first_relaxed = step == 0 and _self_similar(model) and relaxed > 0
+                model, newton, (w_new, trial, its, res, seq), settled, wanted, walk_q, \
+                    contact_relaxed = _contact(newton, model, w, state, new_load, new_u1,
+                                               (w_new, trial, its, res, seq),
+                                               relax=first_relaxed and target.filling)
+                relaxed += contact_relaxed
             if walk_q is not None:
                 viscous = max(viscous or 0.0, walk_q)
             if wanted is not None and contact_cuts < CONTACT_CUTBACKS and not target.filling:
@@ -380,10 +407,14 @@ def run_increments(model, targets, tolerance, max_iterations, max_cutbacks,
             if viscous is not None:
                 made = replace(made, viscous_walk=True, walk_viscous_ratio=viscous,
                                relaxation_steps=relaxed)
+                if (step == 1 and _self_similar(model) and (relaxed or viscous > 0)
+                        and hasattr(model, "rescaled_state")):
+                    scaled_from = (load, w, state, settled)
                 viscous, relaxed = None, 0
             yield made, landed and target.recorded, cuts if landed else 0
             if checkpoint is not None:
                 checkpoint({"w": w, "state": state, "load": load, "u1": u1, "step": step,
                             "last": last, "prev_state": prev_state, "target": index,
                             "start": start, "done": done, "ds": ds, "cuts": cuts, "grow": grow,
-                            "released": getattr(model, "released", None)})
+                            "released": getattr(model, "released", None),
+                            "scaled_from": scaled_from})

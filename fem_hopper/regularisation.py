@@ -7,7 +7,12 @@ largest change of a wall segment's normal force (``wall_forces``, 10 segments,
 ``N_bar`` compression positive, per gamma z1^2) over the states both runs
 reached, against the peak wall force (the largest total normal force on the
 wall over the run): the criterion is 1 % of it. Beside it, the same change over
-the largest single segment force (stricter, 3-10x) and the change of the total.
+the largest single segment force (stricter, 3-10x), the change of the total, and
+the change of each segment's envelope (its largest force over the states
+compared, the load a design takes from a run): in steady discharge the segment
+forces of one run move from state to state by up to 1-1.6 % of the peak wall
+force, and the viscosity shifts when they move, so the state-by-state change
+can exceed the change of what the run's loads reach.
 
 Example
 -------
@@ -16,7 +21,7 @@ Example
 >>> a = {1.0: np.array([1.0, 2.0]), 2.0: np.array([1.5, 4.0])}
 >>> b = {1.0: np.array([1.0, 2.01]), 2.0: np.array([1.5, 4.02]), 3.0: np.ones(2)}
 >>> {k: round(v, 6) if isinstance(v, float) else v for k, v in force_change(a, b).items()}
-{'segment_change_over_peak_wall_force': 0.003636, 'segment_change_over_peak_segment_force': 0.005, 'total_change_over_peak_wall_force': 0.003636, 'at_u1_bar': 2.0, 'segment': 2, 'states_compared': 2}
+{'segment_change_over_peak_wall_force': 0.003636, 'segment_change_over_peak_segment_force': 0.005, 'total_change_over_peak_wall_force': 0.003636, 'envelope_change_over_peak_wall_force': 0.003636, 'at_u1_bar': 2.0, 'segment': 2, 'states_compared': 2}
 """
 
 from __future__ import annotations
@@ -55,9 +60,12 @@ def force_change(forces: dict, other: dict) -> dict:
     diff, at = max((float(np.abs(forces[k] - other[k]).max()), k) for k in common)
     total = max(abs(float(forces[k].sum() - other[k].sum())) for k in common)
     segment = int(np.argmax(np.abs(forces[at] - other[at]))) + 1
+    envelope = float(np.abs(np.max([forces[k] for k in common], axis=0)
+                            - np.max([other[k] for k in common], axis=0)).max())
     return {"segment_change_over_peak_wall_force": diff / peak_total,
             "segment_change_over_peak_segment_force": diff / peak,
             "total_change_over_peak_wall_force": total / peak_total,
+            "envelope_change_over_peak_wall_force": envelope / peak_total,
             "at_u1_bar": at, "segment": segment, "states_compared": len(common)}
 
 

@@ -12,7 +12,9 @@ the one exception :func:`viscous_walk` states). Where a filling increment's walk
 stalls, :func:`relax_at_load` holds the load while the last viscous stage relaxes,
 until the model's own solve converges from it: that changes the load path (a
 viscous step, held, then a rate-independent one), and is tried only where no
-answer was found. The driver is :mod:`fem_hopper.increments`.
+answer was found; when that was the first increment of a self-similar problem,
+:func:`rescaled_increment` takes the rest of filling as its rescaling. The driver
+is :mod:`fem_hopper.increments`.
 
 Example
 -------
@@ -252,3 +254,31 @@ def relax_at_load(newton, model, path, s, ds, solved, load, u1):
                 s = min(1.0, s + ds)
                 viscous = Newton(path(s), newton.tol, newton.max_iterations)
     return None
+
+
+def rescaled_increment(newton, model, scaled_from, load, u1):
+    """A filling increment of a self-similar model as the rescaling of its first one.
+
+    ``scaled_from`` is (load0, w0, state0, settled), the first increment's load,
+    answer, committed state and contact flag. The increment at ``load`` starts
+    from state0 scaled by f = load/load0 (``model.rescaled_state``) with f w0 as
+    its predictor, and the model's own solve confirms it (one iteration: the
+    scaled stress is in equilibrium with the scaled load and on the yield surface
+    of the scaled cohesion). Its wall reactions are the first's scaled, so the
+    driver keeps the first's contact set (and says whether it had settled).
+
+    Why: a self-similar first increment answered by the model's own solve has
+    its later filling increments as exact rescalings (the secant predictor lands
+    on them). One relaxed at its load (:func:`relax_at_load`) or
+    left at a viscous stage has not: its plastic strains were not laid down along
+    the flow rule at its final stress, so the rate-independent increments from it
+    are genuine solves, and they crawled (30/30/40/5/0 on 2058 triangles: 35
+    filling increments, 338 s, against 93 s for the first; on 30294 triangles the
+    filling was at load 0.203 after 1700 s). Their end differed from this
+    rescaling by 0.17 % of the total wall force in a segment and 0.09 % in the
+    total, less than that relaxation's own mesh effect (0.58 %), and filling took
+    114 s. The filling is then the relaxed one-step filling to each load.
+    """
+    load0, w0, state0, _ = scaled_from
+    f = load / load0
+    return newton.solve(f * w0, model.rescaled_state(state0, f), load, u1, predictor=f * w0)

@@ -71,3 +71,20 @@ def test_default_settings_run_past_the_old_stalls(row):
     assert states[-1].u1_bar == 20.0
     # the wall never pulls by more than a trace (the regularising cohesion, 1e-3)
     assert min(np.nanmin(s.sigma_n_bar) for s in states) >= -1e-2
+
+
+def test_the_envelope_change_sees_what_the_loads_reach_not_when():
+    """Two runs whose segment forces move alike, one state apart: state by state
+    they differ by the whole swing, their envelopes (each segment's largest force)
+    not at all; a run whose swing is larger differs in its envelope by the excess."""
+    from fem_hopper.regularisation import force_change
+    swing = np.array([0.0, 0.2, 0.0, 0.2])
+    base = {u: np.array([1.0, 2.0 + swing[u]]) for u in range(4)}
+    late = {u: np.array([1.0, 2.0 + np.roll(swing, 1)[u]]) for u in range(4)}
+    change = force_change(base, late)
+    peak_total = 3.2
+    assert change["segment_change_over_peak_wall_force"] == pytest.approx(0.2 / peak_total)
+    assert change["envelope_change_over_peak_wall_force"] == 0.0
+    larger = {u: np.array([1.0, 2.0 + 1.5 * swing[u]]) for u in range(4)}
+    assert force_change(base, larger)["envelope_change_over_peak_wall_force"] == \
+        pytest.approx(0.1 / peak_total)

@@ -173,7 +173,8 @@ def hopper_30_30_40_5_0():
 
 def test_the_2d_psi_0_filling_that_stopped_on_2016_triangles_is_relaxed(hopper_30_30_40_5_0):
     """The wedge's own first filling increment, through the driver: it is reached by a
-    relaxation, rate independent at the end, and its wall segment forces are within
+    relaxation, rate independent at the end, its contact settles, the next filling
+    increment is its rescaling, and its wall segment forces are within
     1 % of the total wall force of the direct answer on the default mesh (528
     triangles), which Newton finds there. 1 % is the issue's bar for an effect on the
     wall loads; measured 0.58 % (the outlet segment; the others within 0.20 %), where
@@ -182,15 +183,68 @@ def test_the_2d_psi_0_filling_that_stopped_on_2016_triangles_is_relaxed(hopper_3
     from fem_hopper.wall_forces import wall_forces
     case = hopper_30_30_40_5_0
 
-    def first(model):
-        target = [Target(0.2, 0.0, True, True)]
-        return next(iter(run_increments(model, target, case.tolerance, case.max_iterations,
-                                        case.max_cutbacks)))[0]
+    def filling(model):
+        targets = [Target(0.2, 0.0, True, True), Target(0.4, 0.0, True, True)]
+        return [s for s, _, _ in run_increments(model, targets, case.tolerance,
+                                                case.max_iterations, case.max_cutbacks)]
 
-    fine = first(model_for(case, h=4 / 48))
-    coarse = first(model_for(case))
+    (fine, fine_next), (coarse, _) = filling(model_for(case, h=4 / 48)), \
+        filling(model_for(case))
     assert fine.viscous_walk and fine.relaxation_steps >= 1 and fine.walk_viscous_ratio == 0.0
     assert fine.residual <= case.tolerance
     assert not coarse.viscous_walk
     n_fine, n_coarse = wall_forces(case, fine)[2], wall_forces(case, coarse)[2]
     assert np.abs(n_fine - n_coarse).max() <= 0.01 * n_coarse.sum()
+    # its contact set settles (relaxed too): the wall does not pull (it read -1.7e-3
+    # gamma z1 with the set unsettled), and so neither does its rescaling
+    assert fine.contact_settled and np.nanmin(fine.sigma_n_bar) >= -1e-12
+    # the next filling increment is the rescaling (walks.rescaled_increment): one
+    # iteration, twice the wall forces (to the solver's tolerance, 1e-10 relative)
+    assert fine_next.iterations == 1 and not fine_next.viscous_walk
+    assert np.allclose(wall_forces(case, fine_next)[2], 2 * n_fine, rtol=1e-9, atol=0)
+
+
+YS = 0.5   # the scaled springs' yield force per unit load
+
+
+class ScaledSprings(Springs):
+    """The springs with the yield force growing with the load (YS load): self-similar,
+    as the cohesionless wedge with its load-scaled cohesion. Its committed state at f
+    times the load is the plastic displacement times f."""
+
+    def evaluate(self, w, state, load):
+        y = YS * load
+        trial = K2 * (w[0] - state["p"])
+        if abs(trial) <= y:
+            force, kt, p = trial, K2, state["p"]
+        else:
+            force = (math.copysign(y, trial) + self.q * trial) / (1 + self.q)
+            kt, p = self.q * K2 / (1 + self.q), w[0] - force / K2
+        target = load * ((1 - YS) / K1 - YS / K2)      # p* of the scaled springs
+        if (abs(state["p"] - target) > self.reach if self.q == 0.0 else self.q < STALL_Q):
+            return np.full(1, np.nan), 1.0, {"p": p}
+        return np.array([K1 * w[0] + force - load]), K1 + kt, {"p": p}
+
+    def rescaled_state(self, state, factor):
+        return {"p": factor * state["p"]}
+
+
+@pytest.mark.parametrize("self_similar", [True, False])
+def test_after_a_relaxed_self_similar_first_increment_filling_is_its_rescaling(self_similar):
+    # filling in two increments, to load 1 and 2. The first is relaxed; from it the
+    # second is out of Newton's reach (its p* is twice as far). A self-similar model
+    # takes the second as the first scaled by 2: one iteration, the closed form at load
+    # 2 (w = 2 (1 - YS)/K1). A model that does not say it scales solves it again: more
+    # cut-backs, the walk and a second relaxation.
+    reach = 1e-3
+    targets = [Target(1.0, 0.0, True, False), Target(2.0, 0.0, True, True)]
+    states = [s for s, _, _ in run_increments(ScaledSprings(reach, self_similar=self_similar),
+                                              targets, 1e-12, 20, 0)]
+    first, end = states[0], states[-1]
+    assert first.relaxation_steps >= 1 and abs(first.w_bar[0] - (1 - YS) / K1) <= 1e-10
+    assert abs(end.w_bar[0] - 2 * (1 - YS) / K1) <= 1e-10
+    if self_similar:
+        assert len(states) == 2 and end.iterations == 1 and not end.viscous_walk
+        assert end.w_bar[0] == pytest.approx(2 * first.w_bar[0], rel=1e-14)
+    else:
+        assert end.relaxation_steps >= 1

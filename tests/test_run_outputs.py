@@ -193,3 +193,21 @@ def test_a_2d_psi0_stop_in_filling_points_to_the_fine_mesh_finding(case_file, tm
     assert "2D filling with psi = 0 can stop on fine meshes" in r.stderr
     assert "has no unique discharge increment" not in r.stderr
     assert json.loads((out / "summary.json").read_text())["status"] == "failed"
+
+
+def test_check_regularisation_reports_the_half_viscosity_run(case_file, tmp_path):
+    out = tmp_path / "out"
+    case = case_file(hopper={"wall_friction": 20.0, "z2": 3.0},
+                     discharge={"u1_bar_max": 4.0, "steps": 4, "record": [4.0]},
+                     model={"kind": "2d"})
+    r = cli("run", case, "--out", out, "--check-regularisation")
+    assert r.returncode == 0, r.stderr
+    effect = json.loads((out / "summary.json").read_text())["regularisation"]["half_value_effect"]
+    assert effect["half_viscosity_2d"] == 0.002
+    assert effect["states_compared"] >= 5          # filling and the four discharge states
+    line = next(x for x in r.stderr.splitlines() if x.startswith("--check-regularisation: half"))
+    assert f"{100 * effect['segment_change_over_peak_wall_force']:.3g} %" in line
+    assert f"by {100 * effect['envelope_change_over_peak_wall_force']:.3g} %" in line
+    # a segment's largest force cannot move by more than the largest state-by-state change
+    assert (effect["envelope_change_over_peak_wall_force"]
+            <= effect["segment_change_over_peak_wall_force"] + 1e-15)

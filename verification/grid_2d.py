@@ -59,12 +59,13 @@ COLUMNS = ("mesh", "theta_w", "mu", "wall_law", "phi", "N", "psi", "triangles", 
            "u1_bar_reached", "increments", "cutbacks", "iterations", "seconds", "sigma_n_min_bar",
            "unsettled_increments", "linear_solver", "stopped",
            "half_segment_over_peak_wall_force", "half_segment_over_peak_segment_force",
-           "half_total_over_peak_wall_force")
+           "half_total_over_peak_wall_force", "half_envelope_over_peak_wall_force")
 
 
 _HALF = {"segment_change_over_peak_wall_force": "half_segment_over_peak_wall_force",
          "segment_change_over_peak_segment_force": "half_segment_over_peak_segment_force",
-         "total_change_over_peak_wall_force": "half_total_over_peak_wall_force"}
+         "total_change_over_peak_wall_force": "half_total_over_peak_wall_force",
+         "envelope_change_over_peak_wall_force": "half_envelope_over_peak_wall_force"}
 
 
 def material_rows():
@@ -187,8 +188,9 @@ def summary_table(rows):
 
     header = ("| mesh | rows | completed | triangles | increments (max) | cut-backs (max) | "
               "seconds (max) | min sigma_n_bar | half viscosity: segment / peak wall force "
-              "(max) | segment / peak segment (max) | total / peak wall force (max) |")
-    out = [header, "|---|---|---|---|---|---|---|---|---|---|---|"]
+              "(max) | segment / peak segment (max) | total / peak wall force (max) | segment "
+              "envelope / peak wall force (max) |")
+    out = [header, "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for mesh in ("h", "h/2", "h/4", "gmsh"):
         rs = [r for r in rows if r["mesh"] == mesh]
         if not rs:

@@ -257,6 +257,13 @@ class WedgeFE(WedgeRegularised, WedgeWalls, WedgeBranch, WedgeStates, PlaneStrai
         viscous regularisation (``material_for`` reads it)."""
         return {"eps_p": trial["eps_p"], "region": trial["region"], "u1": u1}
 
+    def rescaled_state(self, state, factor):
+        """The committed state of this self-similar problem at ``factor`` times the
+        load: the plastic strains scale with the load, the regions stay (used by the
+        driver's rescaled filling, :func:`fem_hopper.walks.rescaled_increment`)."""
+        return {"eps_p": factor * state["eps_p"], "region": state["region"],
+                "u1": state["u1"]}
+
     def summary_fields(self):
         """Model settings for summary.json: the regularising cohesion, the
         regularisations (:meth:`regularisation_summary`) and the linear solver."""
