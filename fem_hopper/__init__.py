@@ -14,6 +14,7 @@ Layout (each room may import only the rooms above it in this list, and its own):
 * ``walks``: the walks to an increment that Newton cannot reach from its predictor
   (the first one from associated flow; the driver's last resort along a viscosity,
   and in filling a relaxation at the load);
+* ``contact``: the 2D wall contact's active set, settled after each converged solve;
 * ``theory/``, ``increments``, ``model1d``, ``wedge/``, ``fe_key_results``: the
   closed-form references, the driver over the increments, the 1D and the 2D model,
   the key results of a 1D run;

@@ -22,7 +22,9 @@ the steps grow again after it (:func:`_after_cutbacks`); in filling, where that 
 would end the run, its last viscous stage is relaxed at the load
 (:func:`fem_hopper.walks.relax_at_load`; the State's ``relaxation_steps``). A model whose
 ``self_similar_start`` is true gets no cut-backs of its first increment
-(:func:`_self_similar`), only the walk. A model may offer ``start_paths``:
+(:func:`_self_similar`), only the walk; where that first increment was relaxed (or
+left at a viscous stage), the rest of filling is its rescaling
+(:func:`fem_hopper.walks.rescaled_increment`). A model may offer ``start_paths``:
 families of models of the same problem (the 2D one from associated flow to its
 own psi, say) that the first increment is solved along, each stage from the
 last, the last stage the model's own solve
@@ -30,8 +32,8 @@ last, the last stage the model's own solve
 only hands over the paths. A model with ``contact_update`` (the 2D wall's
 unilateral contact) is asked after each converged solve whether its active set
 changes, and the increment is solved again with the model it returns
-(:func:`_contact`). ``checkpoint`` and ``resume`` save and restore the driver's
-whole position (:func:`run_increments`).
+(:func:`fem_hopper.contact.settle_contact`). ``checkpoint`` and ``resume`` save and
+restore the driver's whole position (:func:`run_increments`).
 
 Each increment is solved by :class:`fem_hopper.newton.Newton` (its convergence
 criteria are there).
@@ -62,6 +64,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from .contact import CONTACT_CUTBACKS, settle_contact
 from .errors import DivergedError, SolverError
 from .newton import Newton, sparse_correction
 from .state import Increment, State
@@ -111,56 +114,6 @@ def _branch_switch(newton, model, w, state, prev_state, load, new_load, new_u1,
         except DivergedError:
             continue
     return None
-
-
-# active-set passes of the unilateral wall contact per increment
-CONTACT_PASSES = 6
-# halvings of a discharge increment whose contact re-solve failed, retried with
-# the contact set that re-solve wanted, before the increment keeps its unsettled set
-CONTACT_CUTBACKS = 3
-
-
-def _contact(newton, model, w, state, load, u1, solved, relax=False):
-    """(model, newton, solution, settled, wanted, q, relaxed) after the model's contact
-    active set.
-
-    A model with ``contact_update`` (the 2D wall: Signorini contact) is asked, after
-    each converged solve, whether the solution releases or re-contacts a node; if so
-    the increment is solved again from the same start with the model it returns
-    (predictor: the last solution, projected onto its contact), up to CONTACT_PASSES
-    times; a re-solve that fails is tried once more along the set's viscosity walk
-    (:func:`fem_hopper.walks.viscous_walk`), and q is then the walk's ratio (None
-    without a walk); with ``relax`` (a self-similar first increment that was itself
-    relaxed, whose contact set its rescalings keep through filling) that walk may
-    relax at the load, and relaxed counts its steps. A re-solve that fails, or a set
-    that has not settled by then,
-    keeps the last converged model and solution: a node that flips every pass stays
-    as it was. ``wanted`` is the model whose re-solve failed (None otherwise): the
-    driver may retry a smaller increment with it.
-    """
-    if not hasattr(model, "contact_update"):
-        return model, newton, solved, True, None, None, 0
-    walk_q, relaxed = None, 0
-    for _ in range(CONTACT_PASSES):
-        other = model.contact_update(solved[0], solved[1], load)
-        if other is None:
-            return model, newton, solved, True, None, walk_q, relaxed
-        trial_newton = Newton(other, newton.tol, newton.max_iterations)
-        try:
-            again = trial_newton.solve(w, state, load, u1,
-                                       predictor=other.contact_project(solved[0]))
-        except DivergedError as exc:
-            # the set's own increment along the viscosity walk
-            walked = viscous_walk(trial_newton, other, w, state, load, u1, exc, relax=relax)
-            if walked is None:
-                return model, newton, solved, False, other, walk_q, relaxed
-            again, walk_q = walked[0], max(walk_q or 0.0, walked[1])
-            relaxed += walked[2]
-        model, newton = other, trial_newton
-        solved = (again[0], again[1], solved[2] + again[2], again[3],
-                  list(solved[4]) + list(again[4]))
-    settled = model.contact_update(solved[0], solved[1], load) is None
-    return model, newton, solved, settled, None, walk_q, relaxed
 
 
 def _self_similar(model):
@@ -371,9 +324,9 @@ def run_increments(model, targets, tolerance, max_iterations, max_cutbacks,
                 # rest of filling: it may be relaxed to settle
                 first_relaxed = step == 0 and _self_similar(model) and relaxed > 0
                 model, newton, (w_new, trial, its, res, seq), settled, wanted, walk_q, \
-                    contact_relaxed = _contact(newton, model, w, state, new_load, new_u1,
-                                               (w_new, trial, its, res, seq),
-                                               relax=first_relaxed and target.filling)
+                    contact_relaxed = settle_contact(newton, model, w, state, new_load, new_u1,
+                                                     (w_new, trial, its, res, seq),
+                                                     relax=first_relaxed and target.filling)
                 relaxed += contact_relaxed
             if walk_q is not None:
                 viscous = max(viscous or 0.0, walk_q)

@@ -56,6 +56,11 @@ def test_the_readme_table_and_the_quoted_effect_are_the_grid_csv():
             if r["half_segment_over_peak_wall_force"]]
     assert wedge.MEASURED_HALF_VISCOSITY_EFFECT == pytest.approx(max(half), rel=1e-3)
     assert wedge.MEASURED_ROWS_WITHIN_CRITERION == (sum(h < 0.01 for h in half), len(half))
+    envelope = [float(r["half_envelope_over_peak_wall_force"]) for r in rows
+                if r["half_envelope_over_peak_wall_force"]]
+    assert wedge.MEASURED_HALF_ENVELOPE_EFFECT == pytest.approx(max(envelope), rel=1e-3)
+    assert wedge.MEASURED_ENVELOPE_ROWS_WITHIN_CRITERION == (
+        sum(e < 0.01 for e in envelope), len(envelope))
 
 
 @pytest.mark.parametrize("row", [

@@ -18,10 +18,11 @@ import fem_hopper
 
 PACKAGE = Path(fem_hopper.__file__).resolve().parent
 RANK = {"errors": 0, "state": 0, "material": 0, "estimators": 0, "progress": 0, "case": 1,
-        "newton": 1, "walks": 2,
-        "theory": 3, "increments": 3, "model1d": 3, "wedge": 3, "fe_key_results": 3,
-        "run": 4, "wall_forces": 4, "vtk_files": 4, "output": 5, "plots": 5, "regularisation": 5, "session": 6,
-        "studies": 7, "verify": 8, "cli": 9, "__main__": 10, "__init__": 11}
+        "newton": 1, "walks": 2, "contact": 3,
+        "theory": 4, "increments": 4, "model1d": 4, "wedge": 4, "fe_key_results": 4,
+        "run": 5, "wall_forces": 5, "vtk_files": 5, "output": 6, "plots": 6,
+        "regularisation": 6, "session": 7, "studies": 8, "verify": 9, "cli": 10,
+        "__main__": 11, "__init__": 12}
 
 
 def _modules():

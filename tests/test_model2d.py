@@ -93,7 +93,7 @@ def test_a_released_corner_whose_resolve_stalls_is_settled_by_a_smaller_incremen
     free-surface corner node pulls, and its re-solve over the whole increment
     stalled (relative residual 3e-4 to 2e-3), so the node stayed on the wall and
     sigma_n reached -0.0070 gamma z1. Retrying half the increment with the node
-    released (increments.CONTACT_CUTBACKS) settles it: every state's contact is
+    released (contact.CONTACT_CUTBACKS) settles it: every state's contact is
     settled and sigma_n >= -1e-3 gamma z1 (the regularising cohesion's scale)."""
     case = case_from_dict({
         "hopper": {"theta_w": 15.0, "wall_friction": 20.0, "z1": 1.0, "z2": 5.0},

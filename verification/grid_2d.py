@@ -16,7 +16,9 @@ the increments that kept an unsettled contact set, the linear solver that
 ``auto`` chose (pardiso on the larger meshes where the ``fast`` extra is
 installed), and with ``--half`` the same run with half the
 default regularisation and the largest change of a wall segment force against
-the largest segment force of the run (the 1 % criterion of issue 15).
+the peak wall force of the run (the 1 % criterion of issue 15), against the
+largest segment force, of the total, and of each segment's envelope (its largest
+force over the run).
 
     python verification/grid_2d.py --out grid.csv            # default mesh rows
     python verification/grid_2d.py --meshes all --half --jobs 2 --out grid.csv
@@ -28,7 +30,8 @@ meshes' hour) and joined the two. Rows ``h/4 30/30/30/15/0`` and ``gmsh
 30/30/30/15/0``, which stopped in filling, were run again after the relaxation at the
 load (session 11; their seconds with other jobs on the machine) and replaced: the relaxation acts only where a run would
 stop, and the 48 default-mesh rows run again gave the same increments, cut-backs and
-Newton iterations.
+Newton iterations. The envelope column was added in session 12 from ``--meshes h,h/2
+--half`` run again, whose every other column came out the same to the digit.
 
 Compression positive; wall forces normalised by gamma z1^2.
 """

@@ -18,8 +18,9 @@ from dataclasses import replace
 # [solver] viscosity_2d. Rate independent, a cohesionless discharge with psi = 0 has
 # no unique incremental solution once a mechanism forms (Newton chatters at
 # relative residuals of 1e-8 and the increment is cut back to nothing): 21 of the 48
-# default-mesh rows of verification/grid_2d.py stopped, between u1_bar 3.75 and 57.6.
-# With 0.004 every row of the grid that finishes filling discharges to the end.
+# default-mesh rows of verification/grid_2d.py stopped, between u1_bar 3.75 and 57.6
+# (session 12, with the walks of sessions 8-11: still 8 of 48, and 2 of the 8 h/2
+# rows). With 0.004 every row of the grid that finishes filling discharges to the end.
 # Filling has no outlet motion and stays rate independent; viscosity_2d = 0
 # restores the rate-independent discharge.
 VISCOSITY_2D = 4e-3
@@ -29,6 +30,10 @@ VISCOSITY_2D = 4e-3
 # half_segment_over_peak_wall_force; tests/test_grid_2d.py keeps both equal to it)
 MEASURED_HALF_VISCOSITY_EFFECT = 0.03476
 MEASURED_ROWS_WITHIN_CRITERION = (42, 56)
+# the same for each segment's envelope, its largest force over the run (column
+# half_envelope_over_peak_wall_force): what the loads reach, not when
+MEASURED_HALF_ENVELOPE_EFFECT = 0.02766
+MEASURED_ENVELOPE_ROWS_WITHIN_CRITERION = (52, 56)
 
 
 # the viscosity walk (``viscous_paths``): the Duvaut-Lions ratio q it starts from,
@@ -149,10 +154,13 @@ class WedgeRegularised:
                "applies_to": "discharge only (filling has no outlet motion)"}
         if self.viscosity > 0 and self.case.plasticity:
             within, rows = MEASURED_ROWS_WITHIN_CRITERION
+            env_within, env_rows = MEASURED_ENVELOPE_ROWS_WITHIN_CRITERION
             reg["half_value_effect_on_grid"] = {
                 "segment_change_over_peak_wall_force": MEASURED_HALF_VISCOSITY_EFFECT,
                 "criterion": 0.01,
                 "rows_within_criterion": f"{within} of {rows}",
+                "envelope_change_over_peak_wall_force": MEASURED_HALF_ENVELOPE_EFFECT,
+                "envelope_rows_within_criterion": f"{env_within} of {env_rows}",
                 "measured_by": "verification/grid_2d.py --half (verification/grid_2d.csv)",
                 "note": "the grid's largest, not this run's: fem-hopper run "
                         "--check-regularisation measures this run's"}
