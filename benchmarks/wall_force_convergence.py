@@ -3,7 +3,8 @@
 theta_w = 30, mu = 20, phi = 30 deg, N = 5, half meshes of about 2k, 8k and 30k P2
 triangles (benchmarks/bench_2d.py's sizes), psi = 15 deg by default (with psi = 0
 the 30k filling diverged in its first increment until session 11's relaxation at the
-load, which takes it through in 4 steps; the psi = 0 study has not been run since),
+load, which takes it through in 4 steps; session 12 ran the psi = 0 study to 30k,
+docs/models.md),
 with the model's default
 settings (``--eta`` sets ``[solver] viscosity_2d``; 0 is rate independent). States: the end of filling and
 u1_bar = 1, 2, 4. For each state: the largest change of a segment's N_bar between
