@@ -49,6 +49,16 @@ def cli(*args, cwd=None):
 
 
 @pytest.fixture
+def wedge_file(case_file):
+    """The small 2D wedge the CLI tests run (theta_w 30, mu 20, phi 30, N 3), with the
+    given [discharge] table (and [model] keys)."""
+    def make(discharge, **model):
+        return case_file(hopper={"wall_friction": 20.0, "z2": 3.0}, discharge=discharge,
+                         model={"kind": "2d", **model})
+    return make
+
+
+@pytest.fixture
 def case_file(tmp_path):
     def make(**tables):
         return write_case(tmp_path / "case.toml", merged(**tables))

@@ -135,12 +135,10 @@ def test_mesh_file_without_a_wall_is_refused(tmp_path):
         load_mesh(case)
 
 
-def test_run_2d_writes_fields_that_pyvista_reads(case_file, tmp_path):
+def test_run_2d_writes_fields_that_pyvista_reads(wedge_file, tmp_path):
     import pyvista as pv
     out = tmp_path / "out"
-    case = case_file(hopper={"wall_friction": 20.0, "z2": 3.0},
-                     discharge={"u1_bar_max": 0.5, "steps": 2, "record": [0.5]},
-                     model={"kind": "2d"})
+    case = wedge_file({"u1_bar_max": 0.5, "steps": 2, "record": [0.5]})
     r = cli("run", case, "--out", out, "--quiet")
     assert r.returncode == 0, r.stderr
     grid = pv.read(out / "fields" / "state_0001.vtu")
@@ -220,12 +218,10 @@ def test_regularising_cohesion_barely_moves_the_wall_pressure(monkeypatch):
         assert diff > 0   # it does act
 
 
-def test_compare_writes_the_three_models_side_by_side(case_file, tmp_path):
+def test_compare_writes_the_three_models_side_by_side(wedge_file, tmp_path):
     import csv
     out = tmp_path / "cmp"
-    case = case_file(hopper={"wall_friction": 20.0, "z2": 3.0},
-                     discharge={"u1_bar_max": 1.0, "steps": 4, "record": [1.0]},
-                     model={"kind": "2d", "elements": 100})
+    case = wedge_file({"u1_bar_max": 1.0, "steps": 4, "record": [1.0]}, elements=100)
     r = cli("compare", case, "--out", out, "--quiet")
     assert r.returncode == 0, r.stderr
     with open(out / "comparison.csv") as f:

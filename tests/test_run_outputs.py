@@ -195,11 +195,9 @@ def test_a_2d_psi0_stop_in_filling_points_to_the_fine_mesh_finding(case_file, tm
     assert json.loads((out / "summary.json").read_text())["status"] == "failed"
 
 
-def test_check_regularisation_reports_the_half_viscosity_run(case_file, tmp_path):
+def test_check_regularisation_reports_the_half_viscosity_run(wedge_file, tmp_path):
     out = tmp_path / "out"
-    case = case_file(hopper={"wall_friction": 20.0, "z2": 3.0},
-                     discharge={"u1_bar_max": 4.0, "steps": 4, "record": [4.0]},
-                     model={"kind": "2d"})
+    case = wedge_file({"u1_bar_max": 4.0, "steps": 4, "record": [4.0]})
     r = cli("run", case, "--out", out, "--check-regularisation")
     assert r.returncode == 0, r.stderr
     effect = json.loads((out / "summary.json").read_text())["regularisation"]["half_value_effect"]
