@@ -103,10 +103,8 @@ class WedgeStates:
         lumped = np.asarray(mass.assemble(fb).tocsr()[scalar].sum(axis=1)).ravel()
         xz = fb.doflocs[:, scalar]
         corner = np.isclose(np.abs(xz[0]), self.tan_w * xz[1])
-        vec = {tuple(np.round(p, 12)): i for i, p in enumerate(self.basis.doflocs.T)
-               if i % 2 == 1}
-        iz = np.array([vec[tuple(np.round(p, 12))] for p in xz[:, ~corner].T])
-        return iz, lumped[~corner]
+        # the vector dofs pair (u_x, u_z) in the scalar dofs' order (see _fields)
+        return 2 * scalar[~corner] + 1, lumped[~corner]
 
     def _mobilised(self, u):
         """tan(mu) g at every wall P2 point (g the friction law's mobilised fraction
