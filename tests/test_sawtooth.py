@@ -57,17 +57,16 @@ def test_the_docs_table_is_the_shipped_csv():
     assert "\n".join("  " + line for line in sawtooth.table(_rows()).splitlines()) in models
 
 
-def test_the_sweep_is_whole_and_its_stops_are_the_ones_the_docs_name():
+def test_the_sweep_is_whole_and_every_row_completes():
     rows = _rows()
     assert len(rows) == len(sawtooth.CASES) * len(sawtooth.MESHES) * len(sawtooth.VISCOSITIES)
     stopped = {(r["theta_w"], r["mu"], r["phi"], r["N"], r["psi"], r["mesh"])
                for r in rows if r["completed"] != "True"}
-    # h/4 was measured before the relaxation at the load; h/2 was run again after it
-    assert stopped == {("30", "30", "40", "5", "0", "h/4")}
-    assert all("first increment" in r["stopped"] for r in rows if r["completed"] != "True")
+    # 30/30/40/5/0 on h/2 and h/4 stopped in their first increment until the relaxation
+    # at the load; run again (session 12), every row completes
+    assert stopped == set()
     models = (ROOT / "docs" / "models.md").read_text()
     assert "30/30/40/5/0 stopped in its first filling increment on h/2 and h/4" in models
-    assert "The h/4 rows were not run again." in models
 
 
 def _get(rows, case, mesh, eta):
