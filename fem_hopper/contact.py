@@ -33,8 +33,9 @@ def settle_contact(newton, model, w, state, load, u1, solved, relax=False):
     relaxed, whose contact set its rescalings keep through filling) that walk may
     relax at the load, and relaxed counts its steps. A re-solve that fails, or a set
     that has not settled by then, keeps the last converged model and solution: a
-    node that flips every pass stays as it was. ``wanted`` is the model whose re-solve failed (None otherwise): the
-    driver may retry a smaller increment with it.
+    node that flips every pass stays as it was. ``wanted`` is the model whose
+    re-solve failed (None otherwise): the driver may retry a smaller increment with
+    it.
     """
     if not hasattr(model, "contact_update"):
         return model, newton, solved, True, None, None, 0

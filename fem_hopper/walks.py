@@ -281,4 +281,5 @@ def rescaled_increment(newton, model, scaled_from, load, u1):
     """
     load0, w0, state0, _ = scaled_from
     f = load / load0
-    return newton.solve(f * w0, model.rescaled_state(state0, f), load, u1, predictor=f * w0)
+    w = f * w0
+    return newton.solve(w, model.rescaled_state(state0, f), load, u1, predictor=w)

@@ -25,18 +25,19 @@ K1, K2, Y, LOAD = 1.0, 4.0, 1.0, 2.0
 STALL_Q = 0.25
 
 
-def plastic_spring(w, p, q):
-    """(force, tangent, new p) of the plastic spring from its committed p: Duvaut-Lions
-    of ratio q (0: rate independent), backward Euler, the 2D law's overstress form."""
+def plastic_spring(w, p, q, y=Y):
+    """(force, tangent, new p) of the plastic spring (yield force y) from its committed
+    p: Duvaut-Lions of ratio q (0: rate independent), backward Euler, the 2D law's
+    overstress form."""
     trial = K2 * (w - p)
-    if abs(trial) <= Y:
+    if abs(trial) <= y:
         return trial, K2, p
-    force = (math.copysign(Y, trial) + q * trial) / (1 + q)
+    force = (math.copysign(y, trial) + q * trial) / (1 + q)
     return force, q * K2 / (1 + q), w - force / K2
 
 
-def p_star(load):
-    return max(0.0, (load - Y) / K1 - Y / K2)
+def p_star(load, y=Y):
+    return max(0.0, (load - y) / K1 - y / K2)
 
 
 class Springs:
@@ -47,9 +48,13 @@ class Springs:
     def __init__(self, reach, q=0.0, self_similar=False):
         self.reach, self.q, self.self_similar_start = reach, q, self_similar
 
+    def yield_force(self, load):
+        return Y
+
     def evaluate(self, w, state, load):
-        force, kt, p = plastic_spring(w[0], state["p"], self.q)
-        out_of_reach = (abs(state["p"] - p_star(load)) > self.reach if self.q == 0.0
+        y = self.yield_force(load)
+        force, kt, p = plastic_spring(w[0], state["p"], self.q, y)
+        out_of_reach = (abs(state["p"] - p_star(load, y)) > self.reach if self.q == 0.0
                         else self.q < STALL_Q)
         if out_of_reach:
             return np.full(1, np.nan), 1.0, {"p": p}
@@ -212,18 +217,8 @@ class ScaledSprings(Springs):
     as the cohesionless wedge with its load-scaled cohesion. Its committed state at f
     times the load is the plastic displacement times f."""
 
-    def evaluate(self, w, state, load):
-        y = YS * load
-        trial = K2 * (w[0] - state["p"])
-        if abs(trial) <= y:
-            force, kt, p = trial, K2, state["p"]
-        else:
-            force = (math.copysign(y, trial) + self.q * trial) / (1 + self.q)
-            kt, p = self.q * K2 / (1 + self.q), w[0] - force / K2
-        target = load * ((1 - YS) / K1 - YS / K2)      # p* of the scaled springs
-        if (abs(state["p"] - target) > self.reach if self.q == 0.0 else self.q < STALL_Q):
-            return np.full(1, np.nan), 1.0, {"p": p}
-        return np.array([K1 * w[0] + force - load]), K1 + kt, {"p": p}
+    def yield_force(self, load):
+        return YS * load
 
     def rescaled_state(self, state, factor):
         return {"p": factor * state["p"]}

@@ -24,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
-from skfem import Basis, BilinearForm, ElementTriP1, ElementTriP2, ElementVector
+from skfem import Basis, BilinearForm, ElementTriP1, ElementTriP2, ElementVector, FacetBasis
 
 from ..material.mohr_coulomb_tensor import (
     elastic_update_tensor,
@@ -161,3 +161,18 @@ class PlaneStrainFE:
         mid = 0.5 * (vert[self.mesh.facets[0]] + vert[self.mesh.facets[1]])
         return np.vstack([vert, mid])
 
+
+def lumped_boundary_mass(mesh, facets):
+    """(dofs, lumped, xz) of the scalar P2 dofs on ``facets``: the dofs (sorted), the
+    row sums of their boundary mass (Simpson's 1/6, 4/6, 1/6 of each edge's length,
+    all positive) and their locations. A nodal reaction over its lumped length is
+    the boundary pressure the wall and the outlet are read with."""
+    fb = FacetBasis(mesh, ElementTriP2(), facets=facets)
+
+    @BilinearForm
+    def mass(u, v, _):
+        return u * v
+
+    dofs = np.unique(fb.get_dofs(facets).flatten())
+    M = mass.assemble(fb).tocsr()[dofs][:, dofs].tocsc()
+    return dofs, np.asarray(M.sum(axis=1)).ravel(), fb.doflocs[:, dofs]

@@ -45,12 +45,11 @@ import math
 
 import numpy as np
 import scipy.sparse as sp
-from skfem import Basis, BilinearForm, ElementTriP2, FacetBasis
 
 from ..case import Case
 from ..errors import CaseError
 from ..material.mohr_coulomb import MohrCoulomb
-from .assembly import PlaneStrainFE
+from .assembly import PlaneStrainFE, lumped_boundary_mass
 from .branch import WedgeBranch
 from .linear import PARDISO_MISSING, Reduction, linear_solver, pardiso_available
 from .mesh import load_mesh
@@ -213,18 +212,8 @@ class WedgeFE(WedgeRegularised, WedgeWalls, WedgeBranch, WedgeStates, PlaneStrai
 
     def _wall_mass(self):
         """Boundary mass of the wall, to turn nodal normal reactions into pressure."""
-        fb = FacetBasis(self.mesh, ElementTriP2(), facets=self.mesh.boundaries["wall"])
-
-        @BilinearForm
-        def mass(u, v, _):
-            return u * v
-
-        M = mass.assemble(fb).tocsr()
-        dofs = fb.get_dofs(self.mesh.boundaries["wall"]).flatten()
-        self._wall_scalar = np.unique(dofs)
-        self._wall_M = M[self._wall_scalar][:, self._wall_scalar].tocsc()
-        scalar_locs = Basis(self.mesh, ElementTriP2()).doflocs
-        self.wall_xz = scalar_locs[:, self._wall_scalar]
+        self._wall_scalar, lumped, self.wall_xz = lumped_boundary_mass(
+            self.mesh, self.mesh.boundaries["wall"])
         # vector dof pairs of the same wall points, in the same order
         vec = {tuple(np.round(self.basis.doflocs[:, ix], 12)): (ix, iz)
                for ix, iz in self.wall_nodes}
@@ -240,9 +229,7 @@ class WedgeFE(WedgeRegularised, WedgeWalls, WedgeBranch, WedgeStates, PlaneStrai
         self._keep = np.flatnonzero(self._wall_pairs[:, 0] >= 0)
         kept = self._wall_pairs[self._keep]
         self._keep_normals = np.array([normal[(i, j)] for i, j in kept]).reshape(-1, 2)
-        # row sums of the P2 wall mass: (1/6, 4/6, 1/6) of each edge's length, Simpson's
-        # weights, all positive
-        self._wall_lumped = np.asarray(self._wall_M.sum(axis=1)).ravel()[self._keep]
+        self._wall_lumped = lumped[self._keep]
 
     # -- the driver's questions ---------------------------------------------
     @property

@@ -12,11 +12,10 @@ import math
 
 import numpy as np
 from scipy.spatial import cKDTree
-from skfem import BilinearForm, ElementTriP2, FacetBasis
 
 from ..material.mohr_coulomb import equivalent_plastic_strain
 from ..state import Increment, State, interfaces
-from .assembly import XX, YY, ZZ
+from .assembly import XX, YY, ZZ, lumped_boundary_mass
 
 # the wall above this z_bar is clear of the outlet corner's singularity
 CORNER_Z_BAR = 1.2
@@ -92,16 +91,7 @@ class WedgeStates:
 
     def _outlet_nodes(self):
         """The outlet's vertical dofs without the corners, and their lumped lengths."""
-        facets = self.mesh.boundaries["outlet"]
-        fb = FacetBasis(self.mesh, ElementTriP2(), facets=facets)
-
-        @BilinearForm
-        def mass(u, v, _):
-            return u * v
-
-        scalar = np.unique(fb.get_dofs(facets).flatten())
-        lumped = np.asarray(mass.assemble(fb).tocsr()[scalar].sum(axis=1)).ravel()
-        xz = fb.doflocs[:, scalar]
+        scalar, lumped, xz = lumped_boundary_mass(self.mesh, self.mesh.boundaries["outlet"])
         corner = np.isclose(np.abs(xz[0]), self.tan_w * xz[1])
         # the vector dofs pair (u_x, u_z) in the scalar dofs' order (see _fields)
         return 2 * scalar[~corner] + 1, lumped[~corner]
