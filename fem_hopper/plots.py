@@ -13,6 +13,7 @@ from matplotlib.ticker import LogLocator, NullFormatter, ScalarFormatter
 
 from .theory.en1991 import en_profiles
 from .theory.radial import radial_field
+from .wall_forces import segment_mean_pressure
 
 ZONE_COLOURS = {"passive": "#f4c7c3", "active": "#c6dbef"}
 
@@ -66,8 +67,12 @@ def plot_sigma_n(case, states, path, kind, reference=None):
     fig, ax = plt.subplots(figsize=(8.0, 6))
     _shade_corner(ax, states[0])
     for i, s in enumerate(states):
-        ax.plot(s.wall_pressure(case.wall_factor), s.z_bar, lw=2,
-                label=f"u1_bar = {s.u1_bar:.4g}")
+        # 2D: the pointwise saw-tooth thin, the segment means (the loads that converge) thick
+        ax.plot(s.wall_pressure(case.wall_factor), s.z_bar, color=f"C{i % 10}",
+                lw=0.8 if s.wall_p2 else 2, label=f"u1_bar = {s.u1_bar:.4g}")
+        if s.wall_p2:
+            _segment_steps(ax, segment_mean_pressure(case, s), f"C{i % 10}",
+                           "thick steps: segment means (wall_forces.csv)" if i == 0 else None)
         if reference is not None:
             r = reference[i]
             ax.plot(case.wall_factor * r.sigma_x_bar, r.z_bar, "k--", lw=0.9, zorder=5,
@@ -181,13 +186,31 @@ def write_plots(out, case, kind, recorded, history, reference=None):
     plot_history(history, out / "history.png", kind)
 
 
-def plot_compare(case, z, sn, u1, path, corner_z_bar, radial=None):
+def _segment_steps(ax, segments, color, label, lw=2.2, ls="-"):
+    """Each segment's mean sigma_n_bar drawn over its height (wall_forces.csv / length)."""
+    lo, hi, p = segments
+    ax.plot(np.repeat(p, 2), np.column_stack([lo, hi]).ravel(), color=color, lw=lw, ls=ls,
+            label=label)
+
+
+def plot_compare(case, z, sn, u1, path, corner_z_bar, radial=None, segments=None):
     """The wall pressure of the three models at one state (2D corner zone shaded),
-    with the radial stress field near the outlet where it exists."""
+    with the radial stress field near the outlet where it exists.
+
+    ``segments`` ({model: (z_bar_lo, z_bar_hi, mean sigma_n_bar)}) adds the 2D and
+    theory segment means as steps: the 2D value to read, since its pointwise
+    sigma_n is a saw-tooth that does not converge with the mesh (docs/models.md).
+    """
     fig, ax = plt.subplots(figsize=(8.0, 6))
     ax.axhspan(1.0, corner_z_bar, color="0.85", lw=0, label="2D outlet corner (singular)")
-    for m, style in (("theory", "k-"), ("1d", "C0--"), ("2d", "C3-")):
+    for m, style in (("theory", "k-"), ("1d", "C0--")):
         ax.plot(sn[m], z, style, lw=1.5, label=m)
+    pointwise = "2d" if segments is None else "2d pointwise (saw-tooth)"
+    ax.plot(sn["2d"], z, "C3-", lw=1.5 if segments is None else 0.8,
+            alpha=1.0 if segments is None else 0.6, label=pointwise)
+    if segments is not None:
+        _segment_steps(ax, segments["theory"], "k", "theory, segment mean", lw=1.0, ls=":")
+        _segment_steps(ax, segments["2d"], "C3", "2d, segment mean (wall_forces.csv)")
     _radial_line(ax, radial, z)
     ax.set_xlabel("sigma_n_bar = sigma_n / (gamma z1)")
     ax.set_ylabel("z_bar")

@@ -101,8 +101,22 @@ def wall_forces(case, state):
                           1.0, case.N, SEGMENTS, case.theta_w, mobilised)
 
 
+def segment_mean_pressure(case, state):
+    """(z_bar_lo, z_bar_hi, mean sigma_n_bar) of each segment: N_bar over its wall length.
+
+    This is the 2D wall pressure to read (it converges under mesh refinement; the
+    pointwise 2D sigma_n of non-associated flow is a saw-tooth that does not,
+    docs/models.md). Compression positive.
+    """
+    lo, hi, N, _ = wall_forces(case, state)
+    return lo, hi, _per_length(case, lo, hi, N)
+
+
+def _per_length(case, lo, hi, N):
+    return N / ((hi - lo) / math.cos(math.radians(case.theta_w)))
+
+
 def wall_totals(case, state):
     """(N_bar total, T_bar total, the largest segment mean sigma_n_bar) of one State."""
     lo, hi, N, T = wall_forces(case, state)
-    length = (hi - lo) / math.cos(math.radians(case.theta_w))
-    return float(N.sum()), float(T.sum()), float((N / length).max())
+    return float(N.sum()), float(T.sum()), float(_per_length(case, lo, hi, N).max())

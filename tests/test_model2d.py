@@ -237,8 +237,15 @@ def test_compare_writes_the_three_models_side_by_side(wedge_file, tmp_path):
     assert "Does the 2D stress depend on z alone?" in md
     # the verdict leads: one line a zone, before the tables
     verdict = md[md.index("## Verdict"):md.index("| state |")]
-    for zone in ("Body of the wall", "Top quarter", "Near the outlet", "Overpressure"):
+    for zone in ("Body of the wall", "Top quarter", "Near the outlet", "Segment forces",
+                 "Overpressure"):
         assert zone in verdict
+    # the verdict's total-force ratios are those of comparison_wall_forces.csv
+    with open(out / "comparison_wall_forces.csv") as f:
+        seg = list(csv.DictReader(f))
+    totals = [sum(float(x["N_bar_2d"]) for x in seg if x["state"] == k)
+              / sum(float(x["N_bar_theory"]) for x in seg if x["state"] == k) for k in "01"]
+    assert f"total wall force 2D / theory {min(totals):.3f} to {max(totals):.3f}" in verdict
     assert (out / "compare_0001.png").stat().st_size > 1000
     # each model's own run folder, as `fem-hopper run` writes it: its summary is the
     # model's, and the compare's sigma_n at the recorded states is the run's own

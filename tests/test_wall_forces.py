@@ -14,7 +14,7 @@ from fem_hopper.increments import Newton, loading_programme
 from fem_hopper.run import model_for, run
 from fem_hopper.state import Increment
 from fem_hopper.theory.slice_theory import SliceTheory
-from fem_hopper.wall_forces import segment_forces, wall_forces
+from fem_hopper.wall_forces import segment_forces, segment_mean_pressure, wall_forces
 
 WEDGE = {"hopper": {"theta_w": 30.0, "wall_friction": 20.0, "z1": 1.0, "z2": 5.0},
          "material": {"E": 1.0, "nu": 1 / 3, "phi": 30.0, "psi": 0.0, "c": 0.0, "gamma": 1.0}}
@@ -46,6 +46,20 @@ def test_theory_segments_match_the_integral_of_its_closed_form():
         # (the last segment, which holds the P' interface at eta = 4.75 and sigma_n -> 0)
         assert n == pytest.approx(ref, rel=1e-4)
     np.testing.assert_allclose(T, case.tan_mu * N, rtol=1e-14)
+
+
+def test_segment_mean_pressure_is_the_mean_of_sigma_n_over_the_segment():
+    """N_bar over the segment's wall length: the plain mean of sigma_n over its height
+    (the cos theta_w of the length cancels), against quad of the closed form."""
+    case = case_from_dict({**WEDGE, "model": {"kind": "theory"}})
+    snap = SliceTheory.from_case(case).snapshot(0.0)
+    state = next(s for s, _, _ in run(case))
+    lo, hi, p = segment_mean_pressure(case, state)
+    for a, b, mean in zip(lo, hi, p):
+        ref = quad(lambda z: case.wall_factor * float(snap.evaluate(np.array([z]))["sigma_x"][0]),
+                   a, b, limit=200)[0] / (b - a)
+        # the same sampling error as the segment forces above (<= 3.2e-5 measured)
+        assert mean == pytest.approx(ref, rel=1e-4)
 
 
 def _converged_2d(h):

@@ -26,7 +26,7 @@ from ..run import planned_increments
 from ..session import run_to_folder
 from ..theory.radial import radial_field
 from ..theory.slice_theory import SliceTheory
-from ..wall_forces import wall_forces
+from ..wall_forces import segment_mean_pressure, wall_forces
 
 MODELS = ("theory", "1d", "2d")
 # where the radial stress field is compared: above the 2D outlet corner, near the outlet
@@ -143,7 +143,8 @@ def run_compare(case: Case, out, quiet: bool = True) -> list[dict]:
         table.append(dict(_metrics(case, i, u1, z, away, sn, st),
                           radial=_against_radial(z, sn, st["2d"], radial, passive),
                           forces=forces))
-        plot_compare(case, z, sn, u1, out / f"compare_{i:04d}.png", corner, radial)
+        plot_compare(case, z, sn, u1, out / f"compare_{i:04d}.png", corner, radial,
+                     {m: segment_mean_pressure(case, st[m]) for m in ("theory", "2d")})
     with open(out / "comparison.csv", "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["state", "u1_bar", "z_bar"] + [f"sigma_n_bar_{m}" for m in MODELS])
@@ -292,6 +293,7 @@ def _verdict(case, table, peaks, corner):
                      f"{RADIAL_WINDOW[1]:g}, last state u1_bar = {table[-1]['u1_bar']:.4g}): "
                      f"2D / radial stress field a median {last['2d'][0]:.3f}{s3}; the 2D "
                      f"section there is {last['plastic_fraction_2d']:.0%} plastic.")
+    lines.append(_segment_verdict(table, corner, top))
     factors = []
     for m in ("theory", "2d"):
         p = peaks[m]
@@ -300,6 +302,27 @@ def _verdict(case, table, peaks, corner):
                  "discharge / at its last increment; the theory's last is steady only if it "
                  f"reached stage 3): {', '.join(factors)}.")
     return lines
+
+
+def _segment_verdict(table, corner, top):
+    """The verdict's line on the segment forces of the body of the wall and the total."""
+    lo, hi = table[0]["forces"]["theory"][:2]
+    body = (lo >= corner - 1e-12) & (hi <= top + 1e-12)
+    ratios, totals = [], []
+    for r in table:
+        th, d2 = r["forces"]["theory"][2], r["forces"]["2d"][2]
+        ok = body & (th > 0)
+        ratios += list(d2[ok] / th[ok])
+        totals.append(d2.sum() / th.sum())
+    k = np.flatnonzero(body) + 1
+    where = f"segments {k[0]}-{k[-1]}, z_bar {lo[body][0]:.3g}-{hi[body][-1]:.3g}" \
+        if k.size else "no segment"
+    seg = (f"2D / theory {min(ratios):.3f} to {max(ratios):.3f} (median "
+           f"{np.median(ratios):.3f})") if ratios else "no segment lies there"
+    return ("* **Segment forces** (the 2D loads to read: they converge under mesh "
+            f"refinement, its pointwise sigma_n does not; {where}): {seg} over the "
+            f"{len(table)} states; total wall force 2D / theory {min(totals):.3f} to "
+            f"{max(totals):.3f}. The plots draw them as steps.")
 
 
 def _write_md(case, out, table, failures, corner, switches=(), verdict=()):
