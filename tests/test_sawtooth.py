@@ -103,8 +103,12 @@ def test_the_fine_pair_and_the_recipe_grid_are_what_the_docs_say():
     psi10 = (15.0, 30.0, 40.0, 5.0, 10.0)
     assert [round(float(_get(fine, psi10, "h/4", eta)["change_to_finer"]), 3)
             for eta in (0.2, 0.5)] == [0.019, 0.002]
-    assert all(r["completed"] == "False" and "first increment" in r["stopped"]
-               for r in fine if r["mesh"] == "h/8" and r["psi"] == "0")
+    # psi = 0 on h/8: complete since the relaxation at the load (session 13's re-run),
+    # and only 0.5 converges pointwise (docs: 0.185 at 0.2, 0.005 at 0.5)
+    psi0 = (15.0, 30.0, 40.0, 5.0, 0.0)
+    assert all(r["completed"] == "True" for r in fine)
+    assert [round(float(_get(fine, psi0, "h/4", eta)["change_to_finer"]), 3)
+            for eta in (0.2, 0.5)] == [0.185, 0.005]
     # the recipe, viscosity_2d = 0.5, on the 48 default-mesh grid rows
     recipe = grid_2d.read_rows(ROOT / "verification" / "grid_2d_viscosity_0.5.csv")
     default = [r for r in grid_2d.read_rows(ROOT / "verification" / "grid_2d.csv")
