@@ -105,9 +105,10 @@ def cmd_run(args):
     if problem:
         return _err(problem)
     check = args.check_regularisation
-    if check and not (kind == "2d" and model.viscosity > 0):
-        print("warning: --check-regularisation: this run has no discharge viscosity to "
-              "halve (2D with viscosity_2d > 0 only)", file=sys.stderr)
+    if check and not (kind == "2d" and (model.viscosity > 0 or model.cosserat_length > 0)):
+        print("warning: --check-regularisation: this run has no discharge viscosity or "
+              "micro-rotation length to halve (2D with viscosity_2d > 0 or "
+              "cosserat_length_2d > 0 only)", file=sys.stderr)
         check = False
     return _execute(args, case, model, Path(args.out), check)
 
@@ -139,17 +140,22 @@ def _execute(args, case, model, out, check, resume=None):
     again = Progress(args.quiet, planned_increments(case), case.u1_bar_max,
                      label="half viscosity")
     if check and not args.quiet:
-        print(f"--check-regularisation: the run is repeated with viscosity_2d = "
-              f"{model.viscosity / 2:g} at its end", file=sys.stderr)
+        halves = [f"viscosity_2d = {model.viscosity / 2:g}"] if model.viscosity > 0 else []
+        if model.cosserat_length > 0:
+            halves.append(f"cosserat_length_2d = {model.cosserat_length / 2:g}")
+        print(f"--check-regularisation: the run is repeated with {' and then '.join(halves)} "
+              "at its end", file=sys.stderr)
     try:
         o = run_to_folder(case, out, model, progress, check_regularisation=check,
                           on_check=again, resume=resume)
     finally:
         progress.close()
         again.close()
-    effect = o.summary.get("regularisation", {}).get("half_value_effect")
-    if effect and not args.quiet:
-        print(_effect_line(effect), file=sys.stderr)
+    for key, what in (("half_value_effect", "the viscosity"),
+                      ("half_length_effect", "the micro-rotation length")):
+        effect = o.summary.get("regularisation", {}).get(key)
+        if effect and not args.quiet:
+            print(_effect_line(effect, what), file=sys.stderr)
     if o.status != "completed":
         more = (f"; continue it with: fem-hopper run --resume {out}"
                 if kind != "theory" else "")
@@ -161,12 +167,13 @@ def _execute(args, case, model, out, check, resume=None):
     return o.code
 
 
-def _effect_line(effect):
-    """One line on the half-viscosity check's outcome."""
+def _effect_line(effect, what="the viscosity"):
+    """One line on a half-value check's outcome (``what`` was halved)."""
     if "half_run_failed" in effect:
-        return f"--check-regularisation: the half-viscosity run stopped: {effect['half_run_failed']}"
+        return (f"--check-regularisation: the run with half {what} stopped: "
+                f"{effect['half_run_failed']}")
     x = effect["segment_change_over_peak_wall_force"]
-    return (f"--check-regularisation: half the viscosity moves a wall segment force by "
+    return (f"--check-regularisation: half {what} moves a wall segment force by "
             f"{100 * x:.3g} % of the peak wall force (segment {effect['segment']}, u1_bar "
             f"{effect['at_u1_bar']:.4g}; criterion {100 * effect['criterion']:g} %: "
             f"{'met' if effect['below_criterion'] else 'NOT met'}), the largest segment "

@@ -1,4 +1,5 @@
-"""How much the 2D discharge viscosity moves the wall loads of one run.
+"""How much the 2D regularisations (the discharge viscosity, the micro-rotations'
+length) move the wall loads of one run.
 
 The 2D model regularises discharge with a Duvaut-Lions viscosity (default
 ``fem_hopper.wedge.regularised.VISCOSITY_2D``). Its effect on what a run reports is
@@ -69,6 +70,22 @@ def force_change(forces: dict, other: dict) -> dict:
             "at_u1_bar": at, "segment": segment, "states_compared": len(common)}
 
 
+def _half_run(other_model, forces, progress, key, half):
+    """The second run's :func:`force_change` against ``forces``, under ``key``."""
+    other_case = other_model.case
+    other = {}
+    try:
+        for state, _, _ in run(other_case, other_model):
+            other[round(state.u1_bar, 9)] = segment_normal_forces(other_case, state)
+            if progress is not None:
+                progress(state)
+    except SolverError as exc:
+        return {key: half, "half_run_failed": f"{exc.where}: {exc}"}
+    change = force_change(forces, other)
+    return {key: half, **change, "criterion": CRITERION,
+            "below_criterion": change["segment_change_over_peak_wall_force"] < CRITERION}
+
+
 def half_viscosity_effect(case: Case, model, forces: dict,
                           progress: Callable | None = None) -> dict:
     """Run ``case`` again with half of ``model.viscosity`` and compare its wall loads.
@@ -81,16 +98,14 @@ def half_viscosity_effect(case: Case, model, forces: dict,
     run stopped (``half_run_failed``: where, and why).
     """
     half = 0.5 * model.viscosity
-    other_model = model.with_viscosity(half)
-    other_case = other_model.case
-    other = {}
-    try:
-        for state, _, _ in run(other_case, other_model):
-            other[round(state.u1_bar, 9)] = segment_normal_forces(other_case, state)
-            if progress is not None:
-                progress(state)
-    except SolverError as exc:
-        return {"half_viscosity_2d": half, "half_run_failed": f"{exc.where}: {exc}"}
-    change = force_change(forces, other)
-    return {"half_viscosity_2d": half, **change, "criterion": CRITERION,
-            "below_criterion": change["segment_change_over_peak_wall_force"] < CRITERION}
+    return _half_run(model.with_viscosity(half), forces, progress, "half_viscosity_2d", half)
+
+
+def half_length_effect(case: Case, model, forces: dict,
+                       progress: Callable | None = None) -> dict:
+    """As :func:`half_viscosity_effect`, for half the micro-rotations' internal length
+    (``[solver] cosserat_length_2d``, ``model.with_cosserat_length``): the size
+    effect of the length on the run's wall loads."""
+    half = 0.5 * model.cosserat_length
+    return _half_run(model.with_cosserat_length(half), forces, progress,
+                     "half_cosserat_length_2d", half)

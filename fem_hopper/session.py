@@ -43,7 +43,7 @@ from .errors import SolverError
 from .fe_key_results import FEKeyResults
 from .output import RunWriter
 from .plots import write_plots
-from .regularisation import half_viscosity_effect, segment_normal_forces
+from .regularisation import half_length_effect, half_viscosity_effect, segment_normal_forces
 from .run import key_results, model_for, run
 from .theory.model import state_of
 from .theory.slice_theory import SliceTheory
@@ -75,7 +75,8 @@ def run_to_folder(case: Case, out, model=None, on_state: Callable | None = None,
     viscosity is run again with half of it
     (:func:`fem_hopper.regularisation.half_viscosity_effect`; ``on_check(state)``
     sees its increments) and summary.json's ``regularisation`` gets the
-    measured ``half_value_effect``. Ctrl-C stops the run as "interrupted".
+    measured ``half_value_effect``; one with micro-rotations is run again with half
+    their length too (``half_length_effect``). Ctrl-C stops the run as "interrupted".
 
     An FE run keeps ``CHECKPOINT`` in ``out`` after each converged increment
     and removes it when it completes; :func:`load_checkpoint` reads it, and
@@ -99,7 +100,8 @@ def run_to_folder(case: Case, out, model=None, on_state: Callable | None = None,
     walks = list(resume.get("viscous_walks", [])) if resume else []
     status, reason, where, code, stopped_on = "completed", "", "", 0, ""
     in_filling = False
-    check = check_regularisation and kind == "2d" and model.viscosity > 0
+    check = check_regularisation and kind == "2d" and (model.viscosity > 0
+                                                       or model.cosserat_length > 0)
 
     saved = [len(writer.recorded) if resume else -1]   # recorded States on disk
 
@@ -143,8 +145,12 @@ def run_to_folder(case: Case, out, model=None, on_state: Callable | None = None,
         extra.update(model.summary_fields(), branch_switches=switches, viscous_walks=walks,
                      contact=_contact_summary(writer, unsettled))
         if check and status == "completed":
-            effect = half_viscosity_effect(case, model, forces, on_check)
-            extra["regularisation"] = dict(extra["regularisation"], half_value_effect=effect)
+            reg = dict(extra["regularisation"])
+            if model.viscosity > 0:
+                reg["half_value_effect"] = half_viscosity_effect(case, model, forces, on_check)
+            if model.cosserat_length > 0:
+                reg["half_length_effect"] = half_length_effect(case, model, forces, on_check)
+            extra["regularisation"] = reg
     results = key_results(case, fe_results) if status == "completed" else {}
     summary = writer.finish(status, reason, where, results, extra or None)
     if plots:

@@ -57,12 +57,16 @@ COLUMNS = ("theta_w", "mu", "phi", "N", "psi", "mesh", "triangles", "viscosity_2
            "half_segment_over_peak_wall_force", "half_total_over_peak_wall_force", "stopped")
 
 
-def case_for(theta_w, mu, phi, n, psi, viscosity):
+def case_for(theta_w, mu, phi, n, psi, viscosity=None, **solver):
+    """The sweep's case; ``viscosity`` None keeps the model's default, ``solver`` adds
+    other [solver] keys."""
+    if viscosity is not None:
+        solver["viscosity_2d"] = viscosity
     return case_from_dict({
         "hopper": {"theta_w": theta_w, "wall_friction": mu, "z1": 1.0, "z2": float(n)},
         "material": {"E": 1.0, "nu": 1 / 3, "phi": phi, "psi": psi, "c": 0.0, "gamma": 1.0},
         "discharge": {"u1_bar_max": 60.0, "steps": 60},
-        "model": {"kind": "2d"}, "solver": {"viscosity_2d": viscosity}})
+        "model": {"kind": "2d"}, "solver": solver})
 
 
 def radial_ratio(state, reference):
@@ -156,13 +160,19 @@ def table(rows):
     return "\n".join(out)
 
 
-def main(argv=None):
-    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+def sweep_parser(description, meshes):
+    """The arguments this sweep shares with verification/cosserat.py's."""
+    p = argparse.ArgumentParser(description=description)
     p.add_argument("--out", help="CSV file to write")
     p.add_argument("--table", metavar="CSV", help="print the docs' table of a CSV")
-    p.add_argument("--meshes", default=",".join(MESHES), help="of h, h/2, h/4, h/8")
+    p.add_argument("--meshes", default=",".join(meshes), help="of h, h/2, h/4, h/8")
     p.add_argument("--cases", default=",".join(str(i) for i in range(len(CASES))),
                    help="indices into CASES")
+    return p
+
+
+def main(argv=None):
+    p = sweep_parser(__doc__.split("\n")[0], MESHES)
     p.add_argument("--viscosities", default=",".join(f"{v:g}" for v in VISCOSITIES))
     p.add_argument("--half", action="store_true",
                    help="also run with half the viscosity (h and h/2 only)")

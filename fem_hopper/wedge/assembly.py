@@ -31,6 +31,7 @@ from ..material.mohr_coulomb_tensor import (
     initial_state_tensor,
     return_map_tensor,
 )
+from .cosserat import element_pattern, micro_rotation_operator
 
 INTORDER = 2  # three-point rule: exact for the P2 stiffness on straight triangles
 XX, YY, ZZ = 0, 1, 2  # tensor axes (x, y, z); y is the plane-strain direction
@@ -44,11 +45,41 @@ class PlaneStrainFE:
         self.material = material
         self.update = return_map_tensor if plasticity else elastic_update_tensor
         self.basis = Basis(mesh, ElementVector(ElementTriP2()), intorder=INTORDER)
+        # optional micro-rotations (add_micro_rotations): their basis and the
+        # constant operator L with its values on the tangent's pattern
+        self.rotation_basis, self._L, self._L_data = None, None, None
         self._element_arrays()
 
     @property
     def ndofs(self):
-        return self.basis.N
+        extra = 0 if self.rotation_basis is None else self.rotation_basis.N
+        return self.basis.N + extra
+
+    def add_micro_rotations(self, length):
+        """Append a micro-rotation field (scalar P2 dofs after the displacements) with
+        the elastic Cosserat energy of internal length ``length`` (mesh units),
+        :mod:`fem_hopper.wedge.cosserat`; the tangent's pattern is rebuilt once."""
+        L, wb = micro_rotation_operator(self.basis, self.material.G, length)
+        n_u, n = self.basis.N, L.shape[0]
+        old = self._csr.tocoo()
+        pattern = element_pattern(np.hstack([self.dofs, n_u + wb.element_dofs.T]), n)
+        moved = np.empty(old.nnz, dtype=int)
+        moved[old.data.astype(int)] = np.asarray(pattern[old.row, old.col]).ravel()
+        self._slot = moved[self._slot]
+        self._csr, self.rotation_basis = pattern, wb
+        self._set_operator(L)
+        self.weight = np.concatenate([self.weight, np.zeros(wb.N)])
+
+    def set_micro_rotation_length(self, length):
+        """Another internal length for the micro-rotations already added (the
+        pattern stays; this object's operator is replaced, not changed in place)."""
+        self._set_operator(micro_rotation_operator(self.basis, self.material.G, length)[0])
+
+    def _set_operator(self, L):
+        Lc = L.tocoo()
+        slots = np.asarray(self._csr[Lc.row, Lc.col]).ravel().astype(int)
+        self._L = L
+        self._L_data = np.bincount(slots, Lc.data, minlength=self._csr.nnz)
 
     def initial_state(self):
         return initial_state_tensor(self.nqp)
@@ -96,7 +127,9 @@ class PlaneStrainFE:
         return eps
 
     def internal_force(self, sig):
-        """Assembled integral sigma : eps(v) for quadrature-point stress tensors (n, 3, 3)."""
+        """Assembled integral sigma : eps(v) for quadrature-point stress tensors (n, 3, 3)
+        (the symmetric stress only: an evaluation's whole internal force, with any
+        micro-rotation terms, is its trial's ``force``)."""
         ne, nq = self.dx.shape
         s = np.stack([sig[:, XX, XX], sig[:, ZZ, ZZ], sig[:, XX, ZZ]], axis=-1)
         return np.bincount(self.dofs.ravel(), (self.BtW @ s.reshape(ne, nq * 3, 1))[..., 0]
@@ -116,15 +149,20 @@ class PlaneStrainFE:
         ij = [(XX, XX), (ZZ, ZZ), (XX, ZZ)]
         D = np.stack([np.stack([C[:, a, b, k, l] for k, l in ij], axis=-1)
                       for a, b in ij], axis=1)                           # (n, 3, 3)
-        R = self.internal_force(sig) - load * self.weight
+        force = self.internal_force(sig)
         DB = (D.reshape(ne, nq, 3, 3) @ self.B).reshape(ne, nq * 3, -1)
         Ke = self.BtW @ DB
         # K shares the pattern's index arrays (never changed in place): the wedge's
         # reduction recognises its pattern by the arrays' address, not by comparing 7M indices
         p = self._csr
-        K = sp.csr_matrix((np.bincount(self._slot, Ke.ravel(), minlength=p.nnz), p.indices,
-                           p.indptr), shape=p.shape, copy=False)
-        return R, K, dict(new, sigma=sig)
+        data = np.bincount(self._slot, Ke.ravel(), minlength=p.nnz)
+        if self._L is not None:
+            force = force + self._L @ u
+            data += self._L_data
+        K = sp.csr_matrix((data, p.indices, p.indptr), shape=p.shape, copy=False)
+        # "force": the internal force of this evaluation, which the wall and outlet
+        # reactions are read from (the micro-rotations' share included)
+        return force - load * self.weight, K, dict(new, sigma=sig, force=force)
 
     def _projector(self):
         """L2 projection of quadrature values onto continuous P1 (factorised once).

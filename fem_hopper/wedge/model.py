@@ -125,6 +125,10 @@ class WedgeFE(WedgeRegularised, WedgeWalls, WedgeBranch, WedgeStates, PlaneStrai
                                apex_stiffness=case.apex_stiffness if given
                                else APEX_STIFFNESS_2D_DISCHARGE)
         super().__init__(load_mesh(case, h, half), material, case.plasticity)
+        # the mesh is in z1 units, and so is the case's length
+        self.cosserat_length = case.cosserat_length_2d
+        if self.cosserat_length > 0:
+            self.add_micro_rotations(self.cosserat_length)
         self.tan_w = math.tan(math.radians(case.theta_w))
         self.tan_mu = case.tan_mu
         # gravity alone, no real cohesion, the full wall law: the first filling
@@ -209,6 +213,32 @@ class WedgeFE(WedgeRegularised, WedgeWalls, WedgeBranch, WedgeStates, PlaneStrai
         self.Nw = sp.csr_matrix((n_vals, (rows, cols)), shape=(N, nw)).tocsc()
         # unilateral contact: wall nodes released from the wall (none to start with)
         self.released = np.zeros(nw, dtype=bool)
+        if self.rotation_basis is not None:
+            self._rotation_constraints()
+
+    def _rotation_constraints(self):
+        """The micro-rotation dofs in the maps: free, but 0 on the symmetry axis (a
+        rotation is odd about it); the wall maps get zero rows for them."""
+        wb, n_u = self.rotation_basis, self.basis.N
+        n_w, n = wb.N, self.ndofs
+        axis = (np.unique(wb.get_dofs("axis").flatten()) if "axis" in self.mesh.boundaries
+                else np.zeros(0, dtype=int))
+        free = np.setdiff1d(np.arange(n_w), axis)
+
+        def rows(M):
+            M = sp.csr_matrix(M)
+            return sp.vstack([M, sp.csr_matrix((n_w, M.shape[1]))]).tocsr()
+
+        E = sp.csr_matrix((np.ones(free.size), (n_u + free, np.arange(free.size))),
+                          shape=(n, free.size))
+        self._T_bilateral = sp.hstack([rows(self._T_bilateral), E]).tocsr()
+        self.T = self._T_bilateral
+        self.P = self.T.T.tocsr()
+        self.Tw = rows(self.Tw)
+        self.Nw = rows(self.Nw).tocsc()
+        self.prescribed_dofs = np.concatenate([self.prescribed_dofs, n_u + axis])
+        self.coef = np.concatenate([self.coef, np.zeros(axis.size)])
+        self.free = np.concatenate([self.free, n_u + free])
 
     def _wall_mass(self):
         """Boundary mass of the wall, to turn nodal normal reactions into pressure."""
@@ -232,10 +262,6 @@ class WedgeFE(WedgeRegularised, WedgeWalls, WedgeBranch, WedgeStates, PlaneStrai
         self._wall_lumped = lumped[self._keep]
 
     # -- the driver's questions ---------------------------------------------
-    @property
-    def ndofs(self):
-        return self.basis.N
-
     def prescribed(self, u1):
         return u1 * self.coef
 

@@ -134,6 +134,16 @@ class WedgeRegularised:
         other._linear_evicted = {"analyses": 0, "fallbacks": 0}
         return other
 
+    def with_cosserat_length(self, length):
+        """A copy with the micro-rotations' internal length ``length`` (> 0; a case
+        that says so) on the same mesh and tangent pattern, for the half-length
+        check; linear solvers of its own."""
+        other = self.with_viscosity(self.viscosity)
+        other.case = replace(self.case, cosserat_length_2d=length)
+        other.cosserat_length = length
+        other.set_micro_rotation_length(length)
+        return other
+
     def _variant(self, psi, c_factor=1.0):
         """A shallow copy with another psi and a factor on the regularising cohesion
         (the mesh, maps and factorisations are shared, read only)."""
@@ -151,7 +161,11 @@ class WedgeRegularised:
         reg = {"viscosity_2d": self.viscosity,
                "viscosity_2d_source": "case [solver]" if given else "model default",
                "rate_independent": self.viscosity == 0 or not self.case.plasticity,
-               "applies_to": "discharge only (filling has no outlet motion)"}
+               "applies_to": "discharge only (filling has no outlet motion)",
+               # the internal length of the micro-rotations (wedge/cosserat.py), l / z1
+               "cosserat_length_2d": self.case.cosserat_length_2d,
+               "continuum": ("Cosserat (elastic micro-rotations), filling and discharge"
+                             if self.case.cosserat_length_2d > 0 else "classical")}
         if self.viscosity > 0 and self.case.plasticity:
             within, rows = MEASURED_ROWS_WITHIN_CRITERION
             env_within, env_rows = MEASURED_ENVELOPE_ROWS_WITHIN_CRITERION

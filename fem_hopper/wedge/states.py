@@ -27,7 +27,7 @@ class WedgeStates:
     def make_state(self, u, trial, inc: Increment) -> State:
         """A State of the wall values (right wall, sorted by z) plus the 2D fields."""
         sig = trial["sigma"]
-        R = self.internal_force(sig) - inc.load_factor * self.weight
+        R = trial["force"] - inc.load_factor * self.weight
         eps_p = equivalent_plastic_strain(trial["eps_p"].reshape(-1, 9))
         nodal = self.project(np.c_[sig[:, XX, XX], sig[:, YY, YY], sig[:, ZZ, ZZ],
                                    sig[:, XX, ZZ], eps_p])
@@ -161,7 +161,7 @@ class WedgeStates:
         xz = np.hstack([self.mesh.p, 0.5 * (self.mesh.p[:, self.mesh.facets[0]]
                                             + self.mesh.p[:, self.mesh.facets[1]])])
         n = xz.shape[1]
-        ux, uz = u[0::2], u[1::2]
+        ux, uz = u[0:self.basis.N:2], u[1:self.basis.N:2]
         sxx, syy, szz, sxz, ep = nodal.T
         tensor = np.zeros((n, 9))
         tensor[:, 0], tensor[:, 4], tensor[:, 8] = sxx, syy, szz
@@ -171,10 +171,12 @@ class WedgeStates:
         tri6 = np.vstack([self.mesh.t, nv + self.mesh.t2f]).T
         axis = np.isclose(self.mesh.p[0], 0.0)
         order = np.flatnonzero(axis)[np.argsort(self.mesh.p[1, axis])]
-        return {"points": points, "cells": [("triangle6", tri6)],
-                "point_data": {"displacement": np.c_[ux, np.zeros(n), uz],
-                               "stress": tensor, "sigma_1": principal[:, 0],
-                               "sigma_2": principal[:, 1], "sigma_3": principal[:, 2],
-                               "plastic_strain": ep},
+        point_data = {"displacement": np.c_[ux, np.zeros(n), uz], "stress": tensor,
+                      "sigma_1": principal[:, 0], "sigma_2": principal[:, 1],
+                      "sigma_3": principal[:, 2], "plastic_strain": ep}
+        if self.rotation_basis is not None:
+            # scalar P2 dofs: vertices then edge midpoints, the points' order
+            point_data["micro_rotation"] = u[self.basis.N:]
+        return {"points": points, "cells": [("triangle6", tri6)], "point_data": point_data,
                 "axis": {"z_bar": self.mesh.p[1, order], "sigma_z_bar": szz[order],
                          "sigma_x_bar": sxx[order], "tau_xz_bar": sxz[order]}}

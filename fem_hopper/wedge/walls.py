@@ -123,7 +123,7 @@ class WedgeWalls:
         from the wall (a nodal reaction of -0.042 of the largest 1.82 at the end
         of filling, the seed case).
         """
-        R = self.internal_force(trial["sigma"]) - load * self.weight
+        R = trial["force"] - load * self.weight
         force = -(self.Nw.T @ R)
         gap = self.Nw.T @ u
         released = self.released.copy()

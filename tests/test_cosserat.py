@@ -1,0 +1,247 @@
+"""Elastic micro-rotations (``[solver] cosserat_length_2d``): the operator's closed
+forms, the tangent, the wall reactions, and what the length does to the wall loads:
+mesh-independent segment forces and the radial stress field (issue 15, parts 2-4)."""
+
+import csv
+import json
+import math
+
+import meshio
+import numpy as np
+import pytest
+from conftest import cli
+from skfem import Basis, ElementTriP2, ElementVector, MeshTri
+
+from fem_hopper.case import case_from_dict
+from fem_hopper.increments import Newton, loading_programme
+from fem_hopper.run import run
+from fem_hopper.state import Increment
+from fem_hopper.theory.radial import radial_field
+from fem_hopper.wall_forces import segment_mean_pressure, wall_forces
+from fem_hopper.wedge.cosserat import COUPLING_RATIO, micro_rotation_operator
+from fem_hopper.wedge.model import WedgeFE
+
+
+def _wedge(length, **extra):
+    return case_from_dict({
+        "hopper": {"theta_w": 30.0, "wall_friction": 20.0, "z1": 1.0, "z2": 3.0},
+        "material": {"E": 1.0, "nu": 1 / 3, "phi": 30.0, "psi": 0.0, "c": 0.0, "gamma": 1.0},
+        "discharge": {"u1_bar_max": 1.0, "steps": 2, "record": [1.0]},
+        "model": {"kind": "2d", **extra}, "solver": {"cosserat_length_2d": length}})
+
+
+def test_operator_energy_matches_its_closed_form_on_the_unit_square():
+    """w^T L w = 2 W_c. With u = 0: omega = 1 gives k_s A = 4 G_c; omega = x gives
+    k_s / 3 + k_b = 4 G_c / 3 + 4 G l^2 (P2 holds x exactly and the 3-point rule
+    integrates x^2 exactly): bar 1e-12, round-off."""
+    G, length = 0.4, 0.1
+    vb = Basis(MeshTri().refined(2), ElementVector(ElementTriP2()), intorder=2)
+    L, wb = micro_rotation_operator(vb, G, length)
+    assert L.shape == (vb.N + wb.N,) * 2
+    assert abs(L - L.T).max() <= 1e-14
+    gc = COUPLING_RATIO * G
+    for omega, exact in ((np.ones(wb.N), 4 * gc), (wb.doflocs[0], 4 * gc / 3 + 4 * G * length ** 2)):
+        w = np.concatenate([np.zeros(vb.N), omega])
+        assert float(w @ L @ w) == pytest.approx(exact, rel=1e-12)
+
+
+def test_tangent_with_micro_rotations_matches_finite_differences():
+    """K against central differences of R (h = 1e-7) in u and omega columns (wall
+    nodes, whose rows carry the friction fold, an inner node and micro-rotations),
+    elastic wedge at a random displacement: bar 1e-6 of max |K column|. Elastic
+    because the 2D apex tangent is deliberately not consistent (wedge/regularised.py)
+    and the plastic tangent has its own tests; the micro-rotation part is linear."""
+    fe = WedgeFE(_wedge(0.1, plasticity=False), h=0.6)
+    assert fe.ndofs == fe.basis.N + fe.rotation_basis.N
+    u = np.random.default_rng(3).normal(size=fe.ndofs) * 0.05
+    st = fe.initial_state()
+    K = fe.evaluate(u, st, 1.0)[1]
+    h = 1e-7
+    for j in [*fe.wall_nodes.ravel()[:3], 7, fe.basis.N + 2, fe.ndofs - 1]:
+        e = np.zeros(fe.ndofs)
+        e[j] = h
+        fd = (fe.evaluate(u + e, st, 1.0)[0] - fe.evaluate(u - e, st, 1.0)[0]) / (2 * h)
+        col = K[:, j].toarray().ravel()
+        assert np.abs(fd - col).max() <= 1e-6 * np.abs(col).max(), j
+
+
+def test_wall_forces_are_the_reactions_with_the_skew_stress():
+    """The wall's total normal force is the sum of its nodal normal reactions, the
+    micro-rotations' share of the internal force included (trial["force"]): an
+    identity to round-off (Simpson's rule on the lumped recovery), bar 1e-12. The
+    skew stress does act on the wall: the classical continuum's reactions differ."""
+    case = _wedge(0.1)
+    fe = WedgeFE(case, h=0.4)
+    newton = Newton(fe, 1e-10, 50)
+    w, st = np.zeros(fe.ndofs), fe.initial_state()
+    for t in loading_programme(case):
+        w, trial, *_ = newton.solve(w, st, t.load, t.u1)
+        st = fe.commit(trial, t.u1)
+    R = trial["force"] - fe.weight
+    n = fe.wall_normals
+    right = n[:, 0] > 0
+    ix, iz = fe.wall_nodes[right, 0], fe.wall_nodes[right, 1]
+    reactions = -(R[ix] * n[right, 0] + R[iz] * n[right, 1]).sum()
+    state = fe.make_state(w, trial, Increment(1, False, 1.0, 1.0, 1, 0.0))
+    assert wall_forces(case, state)[2].sum() == pytest.approx(reactions, rel=1e-12)
+    symmetric = fe.internal_force(trial["sigma"]) - fe.weight
+    classical = -(symmetric[ix] * n[right, 0] + symmetric[iz] * n[right, 1]).sum()
+    assert abs(classical - reactions) > 1e-6 * abs(reactions)
+    # a rotation is odd about the symmetry axis: omega = 0 there
+    axis = np.unique(fe.rotation_basis.get_dofs("axis").flatten())
+    assert np.all(w[fe.basis.N + axis] == 0.0) and np.abs(w[fe.basis.N:]).max() > 0
+
+
+def _steady_run(length, h):
+    """15/30/40/5/0 (sawtooth.py's first case) filled and discharged to u1_bar = 60."""
+    case = case_from_dict({
+        "hopper": {"theta_w": 15.0, "wall_friction": 30.0, "z1": 1.0, "z2": 5.0},
+        "material": {"E": 1.0, "nu": 1 / 3, "phi": 40.0, "psi": 0.0, "c": 0.0, "gamma": 1.0},
+        "discharge": {"u1_bar_max": 60.0, "steps": 60},
+        "model": {"kind": "2d"}, "solver": {"cosserat_length_2d": length}})
+    return case, [s for s, _, _ in run(case, WedgeFE(case, h=h))]
+
+
+def test_segment_forces_converge_with_the_mesh_at_a_fixed_length():
+    """l = 0.05 z1 on the default mesh (240 triangles) and on h/2 (960): segments 2-10
+    at the end of filling and at u1_bar 15 and 60 change by at most 1.0 % of the
+    largest (measured; verification/cosserat.csv); bar 2 %. Without the length the
+    same pair moves single segments by 12.6 - 15.9 % at u1_bar 15, 30 and 60
+    (measured in session 13): the band pattern changes with h."""
+    runs = [_steady_run(0.05, h) for h in (None, 4 / 24 / 2)]
+    picked = []
+    for case, states in runs:
+        by_u1 = {}
+        for s in states:
+            by_u1[round(s.u1_bar, 9)] = wall_forces(case, s)[2]   # the last filling state
+        picked.append([by_u1[u] for u in (0.0, 15.0, 60.0)])
+    for coarse, fine in zip(*picked):
+        assert np.abs(coarse[1:] - fine[1:]).max() <= 0.02 * fine.max()
+
+
+def test_segment_pressures_near_the_outlet_follow_the_radial_stress_field():
+    """l = 0.025 z1 on h/2 (960 triangles), every state 6 <= u1_bar <= 60: the mean
+    wall pressure of segments 2-5 (z_bar 1.4-3) over the radial stress field's
+    gamma z S_n / cos(theta_w) at the segment's middle (Jenike/Sokolovskii, the
+    exact steady value of a fully plastic section) is 0.95-1.11 (measured). Bar
+    0.90-1.15: the radial field is the limit of an infinite wedge, and this one has
+    an outlet corner below and a free surface at N = 5. The classical continuum's
+    segments on this mesh reach 0.80 (at u1_bar = 30, session 13)."""
+    case, states = _steady_run(0.025, 4 / 24 / 2)
+    field = radial_field(15.0, 30.0, 40.0)
+    reference = field.sigma_n_over_gamma_z / math.cos(math.radians(15.0))
+    steady = [s for s in states if s.stage == "discharge" and 6 <= s.u1_bar <= 60]
+    assert len(steady) == 55
+    for s in steady:
+        lo, hi, p = segment_mean_pressure(case, s)
+        ratio = (p / (reference * 0.5 * (lo + hi)))[1:5]
+        assert np.all((ratio > 0.90) & (ratio < 1.15)), (s.u1_bar, ratio)
+
+
+def _wedge_file(case_file, length):
+    return case_file(hopper={"wall_friction": 20.0, "z2": 3.0}, model={"kind": "2d"},
+                     discharge={"u1_bar_max": 1.0, "steps": 2, "record": [1.0]},
+                     solver={"cosserat_length_2d": length})
+
+
+def test_run_states_the_continuum_and_writes_the_micro_rotation(case_file, tmp_path):
+    out = tmp_path / "o"
+    case = _wedge_file(case_file, 0.05)
+    r = cli("run", case, "--out", out, "--quiet")
+    assert r.returncode == 0, r.stderr
+    reg = json.loads((out / "summary.json").read_text())["regularisation"]
+    assert reg["cosserat_length_2d"] == 0.05 and reg["continuum"].startswith("Cosserat")
+    vtu = max((out / "fields").glob("state_*.vtu"))
+    omega = meshio.read(vtu).point_data["micro_rotation"]
+    assert np.abs(omega).max() > 0
+    with open(out / "wall_forces.csv") as f:
+        assert len(list(csv.DictReader(f))) == 20
+
+
+def test_a_negative_length_is_refused_in_one_line(case_file, tmp_path):
+    r = cli("run", _wedge_file(case_file, -0.1), "--out", tmp_path / "o")
+    assert r.returncode == 2
+    assert "cosserat_length_2d" in r.stderr and "-0.1" in r.stderr
+    assert "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
+def test_check_regularisation_halves_the_length_too(case_file, tmp_path):
+    """--check-regularisation on a run with micro-rotations and no viscosity repeats it
+    with half the length only, and states the change of its wall loads: the copy's
+    operator is the half length's own (the filling loads move: the length acts in
+    filling too, where the viscosity does not)."""
+    out = tmp_path / "o"
+    case = case_file(hopper={"wall_friction": 20.0, "z2": 3.0}, model={"kind": "2d"},
+                     discharge={"u1_bar_max": 1.0, "steps": 2, "record": [1.0]},
+                     solver={"cosserat_length_2d": 0.2, "viscosity_2d": 0.0})
+    r = cli("run", case, "--out", out, "--check-regularisation")
+    assert r.returncode == 0, r.stderr
+    assert "cosserat_length_2d = 0.1 at its end" in r.stderr
+    assert "half the micro-rotation length moves a wall segment force by" in r.stderr
+    reg = json.loads((out / "summary.json").read_text())["regularisation"]
+    assert "half_value_effect" not in reg
+    effect = reg["half_length_effect"]
+    assert effect["half_cosserat_length_2d"] == 0.1 and effect["states_compared"] == 3
+    assert effect["segment_change_over_peak_wall_force"] > 0
+    fe = WedgeFE(_wedge(0.2), h=0.6)
+    half = fe.with_cosserat_length(0.1)
+    fresh = WedgeFE(_wedge(0.1), h=0.6)
+    scale = abs(fresh._L).max()
+    assert abs(half._L - fresh._L).max() <= 1e-14 * scale
+    assert abs(fe._L - fresh._L).max() > 1e-3 * scale       # the original keeps its own
+    assert half.case.cosserat_length_2d == 0.1 and fe.case.cosserat_length_2d == 0.2
+
+
+def test_the_sweep_is_what_the_docs_say():
+    """verification/cosserat.csv against docs/models.md's table and claims: every run
+    completes; at every length the roughness falls from h to h/2 to h/4 (the
+    classical continuum's, sawtooth.csv at the same viscosity, rises on 15/30/40/5/0);
+    segment forces change by at most 3.6 % of the largest from h/2 to h/4 where h/4
+    resolves the length (l >= 0.025; its elements are about 0.04 z1); halving
+    the length moves them by 6 % or more (the size effect the docs state)."""
+    import sys
+    from pathlib import Path
+    root = Path(__file__).resolve().parent.parent
+    sys.path.insert(0, str(root / "verification"))
+    import cosserat as sweep
+    import sawtooth
+    rows = sawtooth.read_rows(root / "verification" / "cosserat.csv")
+    models = (root / "docs" / "models.md").read_text()
+    assert "\n".join("  " + line for line in sweep.table(rows).splitlines()) in models
+    assert len(rows) == 36 and all(r["completed"] == "True" for r in rows)
+    key = ("theta_w", "mu", "phi", "N", "psi", "cosserat_length_2d")
+    groups = {}
+    for r in rows:
+        groups.setdefault(tuple(r[k] for k in key), {})[r["mesh"]] = r
+    for by_mesh in groups.values():
+        rough = [float(by_mesh[m]["roughness"]) for m in ("h", "h/2", "h/4")]
+        assert rough[0] > rough[1] > rough[2]
+        if float(by_mesh["h"]["cosserat_length_2d"]) >= 0.025:   # resolved on h/4
+            assert float(by_mesh["h/2"]["segment_change_to_finer"]) <= 0.0365   # "3.6 %"
+    classical = [float(r["roughness"]) for r in sawtooth.read_rows(
+        root / "verification" / "sawtooth.csv")
+        if r["psi"] == "0" and r["theta_w"] == "15" and float(r["viscosity_2d"]) == 0.004]
+    assert classical == sorted(classical)
+    halves = [float(r["half_length_segment_change"]) for r in rows
+              if r["half_length_segment_change"]]
+    assert min(halves) >= 0.059     # "6.0 %" in the table
+
+
+def test_the_grid_with_micro_rotations_is_what_the_readme_says():
+    """verification/grid_2d_cosserat_0.025.csv: the 48 default-mesh grid rows with
+    cosserat_length_2d = 0.025 all reach u1_bar = 60, with the cut-backs and the
+    lowest sigma_n the README quotes."""
+    import sys
+    from pathlib import Path
+    root = Path(__file__).resolve().parent.parent
+    sys.path.insert(0, str(root / "verification"))
+    import grid_2d
+    rows = grid_2d.read_rows(root / "verification" / "grid_2d_cosserat_0.025.csv")
+    assert len(rows) == 48
+    assert all(r["completed"] == "True" and float(r["u1_bar_reached"]) == 60.0 for r in rows)
+    cuts = sum(int(r["cutbacks"]) for r in rows)
+    lowest = min(float(r["sigma_n_min_bar"]) for r in rows)
+    assert sum(int(r["unsettled_increments"]) for r in rows) == 0
+    readme = (root / "README.md").read_text().replace("\n", " ")
+    assert (f"{cuts} cut-backs in all, no unsettled contact, lowest sigma_n "
+            f"{lowest:.2g}") in readme
