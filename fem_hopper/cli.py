@@ -14,7 +14,7 @@ import sys
 import time
 from pathlib import Path
 
-from .case import load_case, with_overrides
+from .case import load_case, read_toml, with_overrides
 from .errors import CaseError, TheoryInvalidError
 from .output import prepare_out_dir
 from .progress import Bar, Progress
@@ -212,7 +212,13 @@ def cmd_mesh(args):
     case = load_case(args.case, mesh_file=False)
     if args.h is not None and not args.h > 0:
         return _err(f"--h {args.h:g} is not > 0 (element size in metres)")
-    out = Path(args.output)
+    named = (read_toml(Path(args.case)).get("model") or {}).get("mesh")
+    if named is not None and not isinstance(named, str):
+        return _err(f"{args.case}: [model] mesh = {named!r} is not a string (a .msh path)")
+    if args.output is None and not named:
+        return _err(f"{args.case} names no [model] mesh: give the file to write with -o FILE")
+    # a named mesh is relative to the case file, as the run reads it
+    out = Path(args.output) if args.output is not None else Path(args.case).parent / named
     if out.suffix != ".msh":
         return _err(f"-o {out} does not end in .msh (gmsh format)")
     if out.exists() and not args.force:
@@ -305,7 +311,8 @@ def build_parser():
     v.set_defaults(func=cmd_verify)
     m = sub.add_parser("mesh", help="write a triangular wedge mesh (gmsh 2.2) for the 2D model")
     m.add_argument("case")
-    m.add_argument("-o", "--output", required=True, help="the .msh file to write")
+    m.add_argument("-o", "--output", help="the .msh file to write (default: the case's "
+                   "[model] mesh)")
     m.add_argument("--h", type=float, help="element size at mid-height [m] "
                    "(default (z2 - z1)/24); rows shrink towards the outlet")
     m.add_argument("--half", action="store_true", help="right half with a symmetry axis")

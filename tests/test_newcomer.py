@@ -212,3 +212,20 @@ def test_mesh_makes_the_mesh_its_case_names(tmp_path):
         hopper={"z2": 0.5}, model={"kind": "2d", "mesh": "none.msh"}))
     r = cli("mesh", bad, "-o", tmp_path / "none.msh")
     assert r.returncode == 2 and "z2 = 0.5 is not > z1" in r.stderr
+
+
+def test_mesh_writes_the_cases_own_mesh_without_o(tmp_path):
+    # session 13: -o was required even where the case names the file; without -o the
+    # mesh goes to the case's [model] mesh (relative to the case file), and a case
+    # that names none is told to give -o, in one line
+    (tmp_path / "sub").mkdir()
+    case = write_case(tmp_path / "sub" / "c.toml", merged(
+        **{**WEDGE_2D, "model": {"kind": "2d", "mesh": "own.msh"}}))
+    r = cli("mesh", case, "--half", "--h", "0.5", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "sub" / "own.msh").stat().st_size > 0
+    r = cli("mesh", case, "--half", "--h", "0.5", cwd=tmp_path)
+    assert r.returncode == 2 and "exists" in r.stderr          # not overwritten
+    plain = write_case(tmp_path / "plain.toml", merged(**WEDGE_2D))
+    r = cli("mesh", plain)
+    assert r.returncode == 2 and "-o FILE" in r.stderr and len(r.stderr.splitlines()) == 1
