@@ -245,3 +245,20 @@ def test_the_grid_with_micro_rotations_is_what_the_readme_says():
     readme = (root / "README.md").read_text().replace("\n", " ")
     assert (f"{cuts} cut-backs in all, no unsettled contact, lowest sigma_n "
             f"{lowest:.2g}") in readme
+    # the half runs (--half): the viscosity's effect and the length's own
+    visc = [float(r["half_segment_over_peak_wall_force"]) for r in rows]
+    length = [float(r["half_length_segment_over_peak_wall_force"]) for r in rows]
+    assert f"at most {100 * max(visc):.2f} % of the peak wall force" in readme
+    assert f"{sum(v < 0.01 for v in visc)} of the 48 rows within 1 %" in readme
+    models = (root / "docs" / "models.md").read_text().replace("\n", " ")
+    within = sum(v < 0.01 for v in length)
+    assert f"by up to {100 * max(length):.1f} %" in models.replace("    ", " ")
+    assert f"({within} of 48 rows within 1 %" in models.replace("    ", " ")
+
+
+def test_check_names_the_continuum(case_file):
+    r = cli("check", _wedge_file(case_file, 0.05))
+    assert r.returncode == 0, r.stderr
+    assert "2D continuum: Cosserat, micro-rotation length l = 0.05 z1 = 0.05 m" in r.stdout
+    r = cli("check", _wedge_file(case_file, 0.0))
+    assert "2D continuum: classical (cosserat_length_2d = 0)" in r.stdout

@@ -18,7 +18,8 @@ installed), and with ``--half`` the same run with half the
 default regularisation and the largest change of a wall segment force against
 the peak wall force of the run (the 1 % criterion of issue 15), against the
 largest segment force, of the total, and of each segment's envelope (its largest
-force over the run).
+force over the run); with micro-rotations (``--solver cosserat_length_2d=L``) also
+the run with half their length (the ``half_length_*`` columns, the same measures).
 
     python verification/grid_2d.py --out grid.csv            # default mesh rows
     python verification/grid_2d.py --meshes all --half --jobs 2 --out grid.csv
@@ -51,7 +52,11 @@ import numpy as np
 
 from fem_hopper.case import case_from_dict
 from fem_hopper.errors import SolverError
-from fem_hopper.regularisation import half_viscosity_effect, segment_normal_forces
+from fem_hopper.regularisation import (
+    half_length_effect,
+    half_viscosity_effect,
+    segment_normal_forces,
+)
 from fem_hopper.run import check_case, model_for, run
 
 WALLS = (("10 full", 10.0, "full"), ("20 full", 20.0, "full"), ("phi reg", None, "regularised"))
@@ -62,7 +67,9 @@ COLUMNS = ("mesh", "theta_w", "mu", "wall_law", "phi", "N", "psi", "triangles", 
            "u1_bar_reached", "increments", "cutbacks", "iterations", "seconds", "sigma_n_min_bar",
            "unsettled_increments", "linear_solver", "stopped",
            "half_segment_over_peak_wall_force", "half_segment_over_peak_segment_force",
-           "half_total_over_peak_wall_force", "half_envelope_over_peak_wall_force")
+           "half_total_over_peak_wall_force", "half_envelope_over_peak_wall_force",
+           "half_length_segment_over_peak_wall_force", "half_length_total_over_peak_wall_force",
+           "half_length_envelope_over_peak_wall_force")
 
 
 _HALF = {"segment_change_over_peak_wall_force": "half_segment_over_peak_wall_force",
@@ -175,6 +182,14 @@ def one_row(job):
         else:
             for key, column in _HALF.items():
                 out[column] = f"{change[key]:.3e}"
+    if half and not stopped and getattr(model, "cosserat_length", 0) > 0:
+        change = half_length_effect(case, model, segments(case, states))
+        if "half_run_failed" in change:
+            out["stopped"] = "the half-length run: " + change["half_run_failed"]
+        else:
+            for key in ("segment", "total", "envelope"):
+                out[f"half_length_{key}_over_peak_wall_force"] = \
+                    f"{change[f'{key}_change_over_peak_wall_force']:.3e}"
     return out
 
 
@@ -216,7 +231,9 @@ def main(argv=None):
     p.add_argument("--table", metavar="CSV", help="print the README's table of a grid CSV")
     p.add_argument("--meshes", default="h",
                    help="h | all (h, h/2, h/4, gmsh) | a comma list of those")
-    p.add_argument("--half", action="store_true", help="also run with half the regularisation")
+    p.add_argument("--half", action="store_true",
+                   help=("also run with half the viscosity (and, with micro-rotations, "
+                         "half their length)"))
     p.add_argument("--jobs", type=int, default=1)
     p.add_argument("--solver", action="append", default=[], metavar="KEY=VALUE",
                    help="a [solver] setting for every row (default: none, as users run)")
