@@ -142,7 +142,7 @@ def _execute(args, case, model, out, check, resume=None):
     kind = case.kind
     progress = Progress(args.quiet, planned_increments(case), case.u1_bar_max, label=kind)
     again = Progress(args.quiet, planned_increments(case), case.u1_bar_max,
-                     label="half viscosity")
+                     label="half value")
     if check and not args.quiet:
         halves = [f"viscosity_2d = {model.viscosity / 2:g}"] if model.viscosity > 0 else []
         if model.cosserat_length > 0:
