@@ -236,7 +236,9 @@ def test_the_grid_with_micro_rotations_is_what_the_readme_says():
     root = Path(__file__).resolve().parent.parent
     sys.path.insert(0, str(root / "verification"))
     import grid_2d
-    rows = grid_2d.read_rows(root / "verification" / "grid_2d_cosserat_0.025.csv")
+    every = grid_2d.read_rows(root / "verification" / "grid_2d_cosserat_0.025.csv")
+    assert all(r["completed"] == "True" for r in every)      # the h/2 and gmsh rows too
+    rows = [r for r in every if r["mesh"] == "h"]
     assert len(rows) == 48
     assert all(r["completed"] == "True" and float(r["u1_bar_reached"]) == 60.0 for r in rows)
     cuts = sum(int(r["cutbacks"]) for r in rows)
@@ -254,6 +256,14 @@ def test_the_grid_with_micro_rotations_is_what_the_readme_says():
     within = sum(v < 0.01 for v in length)
     assert f"by up to {100 * max(length):.1f} %" in models.replace("    ", " ")
     assert f"({within} of 48 rows within 1 %" in models.replace("    ", " ")
+    fine = [r for r in every if r["mesh"] == "h/2"]
+    visc = [float(r["half_segment_over_peak_wall_force"]) for r in fine]
+    length = [float(r["half_length_segment_over_peak_wall_force"]) for r in fine]
+    flat = " ".join(models.split())
+    assert (f"most {100 * max(visc):.2f} % ({sum(v < 0.01 for v in visc)} of 8 within 1 %), "
+            f"halving the length by at most {100 * max(length):.1f} % "
+            f"({sum(v < 0.01 for v in length)} of 8") in flat
+    assert sum(int(r["cutbacks"]) for r in fine) == 0
 
 
 def test_check_names_the_continuum(case_file):
