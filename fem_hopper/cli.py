@@ -18,6 +18,7 @@ from .case import load_case, read_toml, with_overrides
 from .errors import CaseError, TheoryInvalidError
 from .output import prepare_out_dir
 from .progress import Bar, Progress
+from .regularisation import half_value_checks
 from .run import check_case, model_for, planned_increments
 from .session import CHECKPOINT, load_checkpoint, run_to_folder
 from .studies.chart import load_sweep, run_chart, write_chart
@@ -109,7 +110,7 @@ def cmd_run(args):
     if problem:
         return _err(problem)
     check = args.check_regularisation
-    if check and not (kind == "2d" and (model.viscosity > 0 or model.cosserat_length > 0)):
+    if check and not (kind == "2d" and half_value_checks(model)):
         print("warning: --check-regularisation: this run has no discharge viscosity or "
               "micro-rotation length to halve (2D with viscosity_2d > 0 or "
               "cosserat_length_2d > 0 only)", file=sys.stderr)
@@ -144,9 +145,7 @@ def _execute(args, case, model, out, check, resume=None):
     again = Progress(args.quiet, planned_increments(case), case.u1_bar_max,
                      label="half value")
     if check and not args.quiet:
-        halves = [f"viscosity_2d = {model.viscosity / 2:g}"] if model.viscosity > 0 else []
-        if model.cosserat_length > 0:
-            halves.append(f"cosserat_length_2d = {model.cosserat_length / 2:g}")
+        halves = [f"{name} = {half:g}" for _, _, name, half, _ in half_value_checks(model)]
         print(f"--check-regularisation: the run is repeated with {' and then '.join(halves)} "
               "at its end", file=sys.stderr)
     try:
@@ -155,8 +154,7 @@ def _execute(args, case, model, out, check, resume=None):
     finally:
         progress.close()
         again.close()
-    for key, what in (("half_value_effect", "the viscosity"),
-                      ("half_length_effect", "the micro-rotation length")):
+    for key, what, *_ in half_value_checks(model):
         effect = o.summary.get("regularisation", {}).get(key)
         if effect and not args.quiet:
             print(_effect_line(effect, what), file=sys.stderr)

@@ -101,6 +101,18 @@ def half_viscosity_effect(case: Case, model, forces: dict,
     return _half_run(model.with_viscosity(half), forces, progress, "half_viscosity_2d", half)
 
 
+def half_value_checks(model) -> list[tuple[str, str, str, float, Callable]]:
+    """The halvings ``--check-regularisation`` runs for ``model``: (summary key, what
+    is halved in words, case key, half value, effect function) of each regularisation
+    it has switched on (the 2D discharge viscosity, the micro-rotation length)."""
+    checks = (("half_value_effect", "the viscosity", "viscosity_2d",
+               getattr(model, "viscosity", 0.0), half_viscosity_effect),
+              ("half_length_effect", "the micro-rotation length", "cosserat_length_2d",
+               getattr(model, "cosserat_length", 0.0), half_length_effect))
+    return [(key, what, name, value / 2, effect) for key, what, name, value, effect in checks
+            if value > 0]
+
+
 def half_length_effect(case: Case, model, forces: dict,
                        progress: Callable | None = None) -> dict:
     """As :func:`half_viscosity_effect`, for half the micro-rotations' internal length

@@ -43,7 +43,7 @@ from .errors import SolverError
 from .fe_key_results import FEKeyResults
 from .output import RunWriter
 from .plots import write_plots
-from .regularisation import half_length_effect, half_viscosity_effect, segment_normal_forces
+from .regularisation import half_value_checks, segment_normal_forces
 from .run import key_results, model_for, run
 from .theory.model import state_of
 from .theory.slice_theory import SliceTheory
@@ -100,8 +100,7 @@ def run_to_folder(case: Case, out, model=None, on_state: Callable | None = None,
     walks = list(resume.get("viscous_walks", [])) if resume else []
     status, reason, where, code, stopped_on = "completed", "", "", 0, ""
     in_filling = False
-    check = check_regularisation and kind == "2d" and (model.viscosity > 0
-                                                       or model.cosserat_length > 0)
+    check = check_regularisation and kind == "2d" and bool(half_value_checks(model))
 
     saved = [len(writer.recorded) if resume else -1]   # recorded States on disk
 
@@ -146,10 +145,8 @@ def run_to_folder(case: Case, out, model=None, on_state: Callable | None = None,
                      contact=_contact_summary(writer, unsettled))
         if check and status == "completed":
             reg = dict(extra["regularisation"])
-            if model.viscosity > 0:
-                reg["half_value_effect"] = half_viscosity_effect(case, model, forces, on_check)
-            if model.cosserat_length > 0:
-                reg["half_length_effect"] = half_length_effect(case, model, forces, on_check)
+            for key, _, _, _, effect in half_value_checks(model):
+                reg[key] = effect(case, model, forces, on_check)
             extra["regularisation"] = reg
     results = key_results(case, fe_results) if status == "completed" else {}
     summary = writer.finish(status, reason, where, results, extra or None)

@@ -108,15 +108,17 @@ def segment_mean_pressure(case, state):
     pointwise 2D sigma_n of non-associated flow is a saw-tooth that does not,
     docs/models.md). Compression positive.
     """
-    lo, hi, N, _ = wall_forces(case, state)
-    return lo, hi, _per_length(case, lo, hi, N)
+    return segment_means(case, wall_forces(case, state))
 
 
-def _per_length(case, lo, hi, N):
-    return N / ((hi - lo) / math.cos(math.radians(case.theta_w)))
+def segment_means(case, forces):
+    """:func:`segment_mean_pressure` from a State's :func:`wall_forces` already at hand."""
+    lo, hi, N = forces[:3]
+    return lo, hi, N / ((hi - lo) / math.cos(math.radians(case.theta_w)))
 
 
 def wall_totals(case, state):
     """(N_bar total, T_bar total, the largest segment mean sigma_n_bar) of one State."""
-    lo, hi, N, T = wall_forces(case, state)
-    return float(N.sum()), float(T.sum()), float(_per_length(case, lo, hi, N).max())
+    forces = wall_forces(case, state)
+    N, T = forces[2], forces[3]
+    return float(N.sum()), float(T.sum()), float(segment_means(case, forces)[2].max())

@@ -26,7 +26,7 @@ from ..run import planned_increments
 from ..session import run_to_folder
 from ..theory.radial import radial_field
 from ..theory.slice_theory import SliceTheory
-from ..wall_forces import segment_mean_pressure, wall_forces
+from ..wall_forces import segment_means, wall_forces
 
 MODELS = ("theory", "1d", "2d")
 # where the radial stress field is compared: above the 2D outlet corner, near the outlet
@@ -144,7 +144,7 @@ def run_compare(case: Case, out, quiet: bool = True) -> list[dict]:
                           radial=_against_radial(z, sn, st["2d"], radial, passive),
                           forces=forces))
         plot_compare(case, z, sn, u1, out / f"compare_{i:04d}.png", corner, radial,
-                     {m: segment_mean_pressure(case, st[m]) for m in ("theory", "2d")})
+                     {m: segment_means(case, forces[m]) for m in ("theory", "2d")})
     with open(out / "comparison.csv", "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["state", "u1_bar", "z_bar"] + [f"sigma_n_bar_{m}" for m in MODELS])

@@ -127,21 +127,26 @@ class WedgeRegularised:
         """A copy with the discharge viscosity ``eta`` (and a case that says so) on
         the same mesh, for a second run beside this one's (the half-viscosity
         check); it shares the set-up, read only, and has linear solvers of its own."""
-        other = copy.copy(self)
-        other.case = replace(self.case, viscosity_2d=eta)
+        other = self._second_run(viscosity_2d=eta)
         other.viscosity = eta
-        other._linear_cache = {}
-        other._linear_evicted = {"analyses": 0, "fallbacks": 0}
         return other
 
     def with_cosserat_length(self, length):
         """A copy with the micro-rotations' internal length ``length`` (> 0; a case
         that says so) on the same mesh and tangent pattern, for the half-length
         check; linear solvers of its own."""
-        other = self.with_viscosity(self.viscosity)
-        other.case = replace(self.case, cosserat_length_2d=length)
+        other = self._second_run(cosserat_length_2d=length)
         other.cosserat_length = length
         other.set_micro_rotation_length(length)
+        return other
+
+    def _second_run(self, **case_changes):
+        """A shallow copy with a changed case and empty linear-solver caches (a
+        factorisation belongs to one run's tangents)."""
+        other = copy.copy(self)
+        other.case = replace(self.case, **case_changes)
+        other._linear_cache = {}
+        other._linear_evicted = {"analyses": 0, "fallbacks": 0}
         return other
 
     def _variant(self, psi, c_factor=1.0):
