@@ -71,7 +71,8 @@ def cmd_check(args):
         print(f"  --model {kind}: {_will_run(with_overrides(case, kind=kind))}")
     length = case.cosserat_length_2d
     print("  2D continuum: " + (f"Cosserat, micro-rotation length l = {length:g} z1 = "
-                               f"{length * case.z1:g} m (loads depend on l)" if length > 0
+                               f"{length * case.z1:g} m, in discharge (loads depend on l)"
+                               if length > 0
                                else "classical (cosserat_length_2d = 0)"))
     for warning in check_case(case):
         print(f"warning: {warning}", file=sys.stderr)

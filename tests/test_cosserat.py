@@ -3,31 +3,43 @@ forms, the tangent, the wall reactions, and what the length does to the wall loa
 mesh-independent segment forces and the radial stress field (issue 15, parts 2-4)."""
 
 import csv
+import functools
 import json
 import math
 
 import meshio
 import numpy as np
 import pytest
+import scipy.sparse as sp
 from conftest import cli
 from skfem import Basis, ElementTriP2, ElementVector, MeshTri
 
 from fem_hopper.case import case_from_dict
 from fem_hopper.increments import Newton, loading_programme
+from fem_hopper.material.mohr_coulomb import MohrCoulomb
+from fem_hopper.material.mohr_coulomb_tensor import elastic_update_tensor
 from fem_hopper.run import run
 from fem_hopper.state import Increment
 from fem_hopper.theory.radial import radial_field
 from fem_hopper.wall_forces import segment_mean_pressure, wall_forces
-from fem_hopper.wedge.cosserat import COUPLING_RATIO, micro_rotation_operator
+from fem_hopper.wedge.assembly import PlaneStrainFE
+from fem_hopper.wedge.cosserat import COUPLING_RATIO, couple_update, micro_rotation_operator
 from fem_hopper.wedge.model import WedgeFE
 
 
-def _wedge(length, **extra):
+def _wedge(length, solver=(), **extra):
     return case_from_dict({
         "hopper": {"theta_w": 30.0, "wall_friction": 20.0, "z1": 1.0, "z2": 3.0},
         "material": {"E": 1.0, "nu": 1 / 3, "phi": 30.0, "psi": 0.0, "c": 0.0, "gamma": 1.0},
         "discharge": {"u1_bar_max": 1.0, "steps": 2, "record": [1.0]},
-        "model": {"kind": "2d", **extra}, "solver": {"cosserat_length_2d": length}})
+        "model": {"kind": "2d", **extra},
+        "solver": {"cosserat_length_2d": length, **dict(solver)}})
+
+
+def _discharging(fe):
+    """A state the wedge's micro-rotations act from (a discharge state, whose
+    reference kappa is set): here the undeformed one."""
+    return dict(fe.initial_state(), couple_ref=np.zeros((fe.nqp, 3)))
 
 
 def test_operator_energy_matches_its_closed_form_on_the_unit_square():
@@ -54,10 +66,91 @@ def test_tangent_with_micro_rotations_matches_finite_differences():
     fe = WedgeFE(_wedge(0.1, plasticity=False), h=0.6)
     assert fe.ndofs == fe.basis.N + fe.rotation_basis.N
     u = np.random.default_rng(3).normal(size=fe.ndofs) * 0.05
-    st = fe.initial_state()
+    st = _discharging(fe)
     K = fe.evaluate(u, st, 1.0)[1]
     h = 1e-7
     for j in [*fe.wall_nodes.ravel()[:3], 7, fe.basis.N + 2, fe.ndofs - 1]:
+        e = np.zeros(fe.ndofs)
+        e[j] = h
+        fd = (fe.evaluate(u + e, st, 1.0)[0] - fe.evaluate(u - e, st, 1.0)[0]) / (2 * h)
+        col = K[:, j].toarray().ravel()
+        assert np.abs(fd - col).max() <= 1e-6 * np.abs(col).max(), j
+
+
+def test_couple_update_keeps_its_bound_and_its_derivatives_are_exact():
+    """Random generalised strains, plastic parts and strengths (a third of them 0,
+    the free surface's): |tau| <= tau_y (bar 1e-12 relative, round-off), the bound
+    active somewhere and inactive somewhere, elastic inside it and for the couple
+    stress everywhere, and D and g match central differences in kappa and the
+    strength (h = 1e-7, bar 1e-6 of k_s), rate independent and viscous (q = 0.3,
+    the overstress form)."""
+    rng = np.random.default_rng(5)
+    n, ks, kb = 400, 4.0, 0.04
+    kappa, kappa_p = rng.normal(size=(n, 3)), 0.3 * rng.normal(size=(n, 3))
+    strength = np.where(rng.random(n) < 0.33, 0.0, 3.0 * rng.random(n))
+    s, D, g, new = couple_update(kappa, kappa_p, strength, ks, kb)
+    assert np.all(np.abs(s[:, 0]) <= strength * (1 + 1e-12))
+    bound = g[:, 0] != 0
+    assert 0 < bound.sum() < n
+    assert np.allclose(s[~bound, 0], ks * (kappa - kappa_p)[~bound, 0], rtol=1e-12)
+    assert np.allclose(s[:, 1:], kb * (kappa - kappa_p)[:, 1:], rtol=1e-12)
+    assert np.array_equal(new[~bound], kappa_p[~bound])
+    assert np.array_equal(new[:, 1:], kappa_p[:, 1:])
+    h = 1e-7
+    on = strength > 0   # at 0 the bound is one-sided
+    for q in (0.0, 0.3):     # rate independent, and Duvaut-Lions viscous
+        s, D, g, new = couple_update(kappa, kappa_p, strength, ks, kb, q)
+        for a in range(3):
+            e = np.zeros(3)
+            e[a] = h
+            fd = (couple_update(kappa + e, kappa_p, strength, ks, kb, q)[0]
+                  - couple_update(kappa - e, kappa_p, strength, ks, kb, q)[0]) / (2 * h)
+            assert np.abs(fd - D[:, :, a]).max() <= 1e-6 * ks
+        plus = couple_update(kappa, kappa_p, strength + h, ks, kb, q)[0]
+        minus = couple_update(kappa, kappa_p, np.maximum(strength - h, 0.0), ks, kb, q)[0]
+        assert np.abs(((plus - minus) / (2 * h) - g)[on]).max() <= 1e-6
+        # the elastic part of kappa carries the stress
+        assert np.allclose(ks * (kappa - new)[:, 0], s[:, 0], rtol=1e-12, atol=1e-12)
+    tau_tr = ks * (kappa - kappa_p)[bound, 0]
+    viscous = (np.sign(tau_tr) * strength[bound] + 0.3 * tau_tr) / 1.3
+    assert np.allclose(s[bound, 0], viscous, rtol=1e-12)
+
+
+def test_elastic_range_of_the_bounded_terms_is_the_operator():
+    """An elastic body (no strength to bound by): the micro-rotations add exactly the
+    skfem forms' Hessian of W_c (micro_rotation_operator) to the classical tangent
+    (an independent assembly of the same energy): bar 1e-12 of max |L|."""
+    mesh, mat, length = MeshTri().refined(2), MohrCoulomb(1.0, 0.3, 30.0, 0.0), 0.1
+    fe0, fe1 = PlaneStrainFE(mesh, mat, False), PlaneStrainFE(mesh, mat, False)
+    fe1.add_micro_rotations(length)
+    u = np.random.default_rng(2).normal(size=fe1.ndofs)
+    R1, K1, _ = fe1.evaluate(u, fe1.initial_state(), 0.0)
+    R0, K0, _ = fe0.evaluate(u[:fe0.ndofs], fe0.initial_state(), 0.0)
+    L, _ = micro_rotation_operator(fe0.basis, mat.G, length)
+    pad = sp.block_diag([K0, sp.csr_matrix((fe1.ndofs - fe0.ndofs,) * 2)])
+    assert abs(K1 - pad - L).max() <= 1e-12 * abs(L).max()
+    R0 = np.concatenate([R0, np.zeros(fe1.ndofs - fe0.ndofs)])
+    assert np.abs(R1 - R0 - L @ u).max() <= 1e-12 * np.abs(L @ u).max()
+
+
+def test_tangent_with_active_bounds_matches_finite_differences():
+    """The bounded terms' tangent, the strength's derivative through the symmetric
+    tangent included, against central differences of R (h = 1e-7, bar 1e-6 of max
+    |K column|) on a wedge at a random displacement where the bound is active at
+    most points. The symmetric stress is the elastic update's here (its strength
+    is then the elastic stress's): the Mohr-Coulomb tangent has its own tests, and
+    its apex tangent is deliberately not consistent. Rate independent: a random
+    displacement moves the outlet dofs, on which the viscous ratio depends (the
+    driver prescribes them; their columns never enter a correction)."""
+    fe = WedgeFE(_wedge(0.3, solver={"viscosity_2d": 0.0}), h=0.6)
+    fe.update = elastic_update_tensor
+    u = np.random.default_rng(3).normal(size=fe.ndofs) * 0.05
+    st = _discharging(fe)
+    _, K, trial = fe.evaluate(u, st, 1.0)
+    moved = trial["couple_p"][:, 0] != 0
+    assert 0.3 < moved.mean() < 1.0
+    h = 1e-7
+    for j in range(0, fe.ndofs, 3):
         e = np.zeros(fe.ndofs)
         e[j] = h
         fd = (fe.evaluate(u + e, st, 1.0)[0] - fe.evaluate(u - e, st, 1.0)[0]) / (2 * h)
@@ -92,6 +185,7 @@ def test_wall_forces_are_the_reactions_with_the_skew_stress():
     assert np.all(w[fe.basis.N + axis] == 0.0) and np.abs(w[fe.basis.N:]).max() > 0
 
 
+@functools.cache
 def _steady_run(length, h):
     """15/30/40/5/0 (sawtooth.py's first case) filled and discharged to u1_bar = 60."""
     case = case_from_dict({
@@ -100,6 +194,38 @@ def _steady_run(length, h):
         "discharge": {"u1_bar_max": 60.0, "steps": 60},
         "model": {"kind": "2d"}, "solver": {"cosserat_length_2d": length}})
     return case, [s for s, _, _ in run(case, WedgeFE(case, h=h))]
+
+
+def test_filling_is_the_classical_continuums_and_omega_starts_at_discharge():
+    """The micro-rotations start acting at the end of filling: every filling state's
+    segment forces are the classical model's to round-off (bar 1e-12 of the largest),
+    omega is 0 there, and the first discharge state differs (they act)."""
+    runs = []
+    for length in (0.1, 0.0):
+        case = _wedge(length)
+        runs.append((case, [s for s, _, _ in run(case, WedgeFE(case, h=0.4))]))
+    (case, cosserat), (_, classical) = runs
+    assert len(cosserat) == len(classical)
+    for a, b in zip(cosserat, classical):
+        fa, fb = wall_forces(case, a)[2], wall_forces(case, b)[2]
+        if a.stage == "filling":
+            assert np.abs(fa - fb).max() <= 1e-12 * np.abs(fb).max()
+            assert np.abs(a.fields["point_data"]["micro_rotation"]).max() == 0.0
+        else:
+            assert np.abs(fa - fb).max() > 1e-4 * np.abs(fb).max()
+
+
+def test_the_outlet_segment_holds_its_load_in_steady_discharge():
+    """15/30/40/5/0 on the default mesh with l = 0.05: from u1_bar 15 to 60 the outlet
+    segment's force moves by 0.9 % (0.211 to 0.209 gamma z1^2, measured) and the
+    total by 0.01 %; bar 3 % and 0.5 %. Session 13's elastic skew stress kept
+    growing with u1 at the outlet corner and unloaded that segment: 0.145 to 0.130
+    (10 %) over the same states, the total 0.26 %."""
+    case, states = _steady_run(0.05, None)
+    by_u1 = {round(s.u1_bar, 9): wall_forces(case, s)[2] for s in states}
+    a, b = by_u1[15.0], by_u1[60.0]
+    assert abs(b[0] - a[0]) <= 0.03 * a[0]
+    assert abs(b.sum() - a.sum()) <= 0.005 * a.sum()
 
 
 def test_segment_forces_converge_with_the_mesh_at_a_fixed_length():
@@ -168,8 +294,7 @@ def test_a_negative_length_is_refused_in_one_line(case_file, tmp_path):
 def test_check_regularisation_halves_the_length_too(case_file, tmp_path):
     """--check-regularisation on a run with micro-rotations and no viscosity repeats it
     with half the length only, and states the change of its wall loads: the copy's
-    operator is the half length's own (the filling loads move: the length acts in
-    filling too, where the viscosity does not)."""
+    moduli are the half length's own."""
     out = tmp_path / "o"
     case = case_file(hopper={"wall_friction": 20.0, "z2": 3.0}, model={"kind": "2d"},
                      discharge={"u1_bar_max": 1.0, "steps": 2, "record": [1.0]},
@@ -186,9 +311,8 @@ def test_check_regularisation_halves_the_length_too(case_file, tmp_path):
     fe = WedgeFE(_wedge(0.2), h=0.6)
     half = fe.with_cosserat_length(0.1)
     fresh = WedgeFE(_wedge(0.1), h=0.6)
-    scale = abs(fresh._L).max()
-    assert abs(half._L - fresh._L).max() <= 1e-14 * scale
-    assert abs(fe._L - fresh._L).max() > 1e-3 * scale       # the original keeps its own
+    assert half._couple == pytest.approx(fresh._couple, rel=1e-14)
+    assert fe._couple[1] == pytest.approx(4 * fresh._couple[1])   # the original keeps its own
     assert half.case.cosserat_length_2d == 0.1 and fe.case.cosserat_length_2d == 0.2
 
 
@@ -269,6 +393,7 @@ def test_the_grid_with_micro_rotations_is_what_the_readme_says():
 def test_check_names_the_continuum(case_file):
     r = cli("check", _wedge_file(case_file, 0.05))
     assert r.returncode == 0, r.stderr
-    assert "2D continuum: Cosserat, micro-rotation length l = 0.05 z1 = 0.05 m" in r.stdout
+    assert ("2D continuum: Cosserat, micro-rotation length l = 0.05 z1 = 0.05 m, in "
+            "discharge" in r.stdout)
     r = cli("check", _wedge_file(case_file, 0.0))
     assert "2D continuum: classical (cosserat_length_2d = 0)" in r.stdout

@@ -118,9 +118,10 @@ SCHEMA = {
                          ("2D: Duvaut-Lions relaxation length [u1_bar] in discharge; "
                           "default 0.004, 0 = rate independent")),
         "cosserat_length_2d": ("number", 0.0, _nonneg(),
-                               ("2D: internal length l [z1] of elastic micro-rotations "
-                                "(a Cosserat continuum: shear bands l wide, not one "
-                                "element); 0 = the classical continuum")),
+                               ("2D: internal length l [z1] of micro-rotations (a "
+                                "Cosserat continuum, skew stress bounded by the shear "
+                                "strength, acting in discharge: shear bands l wide, not "
+                                "one element); 0 = the classical continuum")),
         "linear_solver": ("string", "auto", None,
                           ("2D: auto | superlu | pardiso (the optional fast extra); auto "
                            "takes pardiso where installed for 20000 unknowns or more")),

@@ -2,7 +2,7 @@
 
 Lives here: the triangular wedge mesh generator and reader (:mod:`.mesh`), the
 plane-strain P2 assembly with the tensor return map (:mod:`.assembly`), the
-optional elastic micro-rotations that give it an internal length (:mod:`.cosserat`), the
+optional micro-rotations that give it an internal length (:mod:`.cosserat`), the
 wedge model that answers the Newton driver (:mod:`.model`: constraints, outlet,
 what it refuses), its regularisations and start detour (:mod:`.regularised`), its
 walls (:mod:`.walls`: friction, unilateral contact, the wall pressure), its linear

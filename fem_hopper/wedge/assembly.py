@@ -31,7 +31,7 @@ from ..material.mohr_coulomb_tensor import (
     initial_state_tensor,
     return_map_tensor,
 )
-from .cosserat import element_pattern, micro_rotation_operator
+from .cosserat import couple_arrays, couple_moduli, couple_state, couple_update, element_pattern
 
 INTORDER = 2  # three-point rule: exact for the P2 stiffness on straight triangles
 XX, YY, ZZ = 0, 1, 2  # tensor axes (x, y, z); y is the plane-strain direction
@@ -43,11 +43,12 @@ class PlaneStrainFE:
     def __init__(self, mesh, material, plasticity=True):
         self.mesh = mesh
         self.material = material
+        self.plasticity = plasticity
         self.update = return_map_tensor if plasticity else elastic_update_tensor
         self.basis = Basis(mesh, ElementVector(ElementTriP2()), intorder=INTORDER)
         # optional micro-rotations (add_micro_rotations): their basis and the
-        # constant operator L with its values on the tangent's pattern
-        self.rotation_basis, self._L, self._L_data = None, None, None
+        # element arrays of their generalised strains
+        self.rotation_basis, self._Bc = None, None
         self._element_arrays()
 
     @property
@@ -57,36 +58,51 @@ class PlaneStrainFE:
 
     def add_micro_rotations(self, length):
         """Append a micro-rotation field (scalar P2 dofs after the displacements) with
-        the elastic Cosserat energy of internal length ``length`` (mesh units),
+        the bounded Cosserat stresses of internal length ``length`` (mesh units),
         :mod:`fem_hopper.wedge.cosserat`; the tangent's pattern is rebuilt once."""
-        L, wb = micro_rotation_operator(self.basis, self.material.G, length)
-        n_u, n = self.basis.N, L.shape[0]
+        b = self.basis
+        wb = Basis(self.mesh, ElementTriP2(), quadrature=(b.X, b.W))
+        n_u = b.N
+        cdofs = np.hstack([self.dofs, n_u + wb.element_dofs.T])
+        pattern = element_pattern(cdofs, n_u + wb.N)
         old = self._csr.tocoo()
-        pattern = element_pattern(np.hstack([self.dofs, n_u + wb.element_dofs.T]), n)
         moved = np.empty(old.nnz, dtype=int)
         moved[old.data.astype(int)] = np.asarray(pattern[old.row, old.col]).ravel()
         self._slot = moved[self._slot]
-        self._csr, self.rotation_basis = pattern, wb
-        self._set_operator(L)
+        k = cdofs.shape[1]
+        self._cslot = np.asarray(pattern[np.repeat(cdofs, k, axis=1).ravel(),
+                                         np.tile(cdofs, (1, k)).ravel()]).ravel().astype(int)
+        self._csr, self.rotation_basis, self._cdofs = pattern, wb, cdofs
+        ne, nq = self.dx.shape
+        self._Bc = couple_arrays(b, wb)                                     # (e, q, 3, 18)
+        self._BcW = (self._Bc * self.dx[..., None, None]).reshape(ne, -1, k).transpose(0, 2, 1)
+        self._B18 = np.concatenate([self.B, np.zeros((ne, nq, 3, k - self.B.shape[-1]))],
+                                   axis=-1)
+        self.set_micro_rotation_length(length)
         self.weight = np.concatenate([self.weight, np.zeros(wb.N)])
+        # omega's diagonal while the micro-rotations do not act: k_s times each dof's
+        # share of its elements' area (the scale of the acting omega rows)
+        omega = n_u + np.arange(wb.N)
+        self._hold_slots = np.asarray(pattern[omega, omega]).ravel().astype(int)
+        area = np.bincount(wb.element_dofs.ravel(),
+                           np.tile(self.dx.sum(axis=1) / wb.element_dofs.shape[0],
+                                   wb.element_dofs.shape[0]), minlength=wb.N)
+        self._hold = self._couple[0] * area
 
     def set_micro_rotation_length(self, length):
         """Another internal length for the micro-rotations already added (the
-        pattern stays; this object's operator is replaced, not changed in place)."""
-        self._set_operator(micro_rotation_operator(self.basis, self.material.G, length)[0])
-
-    def _set_operator(self, L):
-        Lc = L.tocoo()
-        slots = np.asarray(self._csr[Lc.row, Lc.col]).ravel().astype(int)
-        self._L = L
-        self._L_data = np.bincount(slots, Lc.data, minlength=self._csr.nnz)
+        pattern and arrays stay; only the moduli change)."""
+        self._couple = couple_moduli(self.material.G, length)
 
     def initial_state(self):
-        return initial_state_tensor(self.nqp)
+        state = initial_state_tensor(self.nqp)
+        if self.rotation_basis is not None:
+            state["couple_p"] = np.zeros((self.nqp, 3))
+        return state
 
     def commit(self, trial, u1):
         """The material state the next increment starts from (rate independent)."""
-        return {"eps_p": trial["eps_p"], "region": trial["region"]}
+        return {"eps_p": trial["eps_p"], "region": trial["region"], **couple_state(trial)}
 
     def _element_arrays(self):
         """B: compression-positive (eps_xx, eps_zz, gamma_xz) per local dof, and dx."""
@@ -144,7 +160,8 @@ class PlaneStrainFE:
         return self.material_at(load)
 
     def evaluate(self, u, state, load):
-        sig, C, new = self.update(self.strains(u), state, self.material_for(u, state, load))
+        mat = self.material_for(u, state, load)
+        sig, C, new = self.update(self.strains(u), state, mat)
         ne, nq = self.dx.shape
         ij = [(XX, XX), (ZZ, ZZ), (XX, ZZ)]
         D = np.stack([np.stack([C[:, a, b, k, l] for k, l in ij], axis=-1)
@@ -156,13 +173,64 @@ class PlaneStrainFE:
         # reduction recognises its pattern by the arrays' address, not by comparing 7M indices
         p = self._csr
         data = np.bincount(self._slot, Ke.ravel(), minlength=p.nnz)
-        if self._L is not None:
-            force = force + self._L @ u
-            data += self._L_data
+        if self._Bc is not None:
+            if self.couple_active(state):
+                fc, Kc, new = self._couple_terms(u, state, sig, D, mat, new)
+                force = force + fc
+                data += np.bincount(self._cslot, Kc.ravel(), minlength=p.nnz)
+            else:
+                new = self._couple_held(u, new, load)
+                data[self._hold_slots] += self._hold
         K = sp.csr_matrix((data, p.indices, p.indptr), shape=p.shape, copy=False)
         # "force": the internal force of this evaluation, which the wall and outlet
         # reactions are read from (the micro-rotations' share included)
         return force - load * self.weight, K, dict(new, sigma=sig, force=force)
+
+    def couple_active(self, state):
+        """Whether the micro-rotations act in an evaluation from ``state`` (always
+        here; the wedge starts them at discharge)."""
+        return True
+
+    def _kappa(self, u):
+        return np.einsum("eqai,ei->eqa", self._Bc, u[self._cdofs]).reshape(-1, 3)
+
+    def _couple_held(self, u, new, load):
+        """The state of micro-rotations that do not act: omega held at 0 (the
+        tangent's omega rows get _hold), the current kappa as the plastic part (no
+        stress), and from the end of the ramp (load 1) also as the reference the
+        acting ones measure from."""
+        kappa = self._kappa(u)
+        new = dict(new, couple_p=kappa)
+        if load >= 1.0:
+            new["couple_ref"] = kappa
+        return new
+
+    def _couple_terms(self, u, state, sig, D, mat, new):
+        """The micro-rotations' internal force, element tangents (e, 18, 18) and the
+        new state with their plastic parts: :func:`couple_update` on kappa measured
+        from ``state["couple_ref"]`` (0 without one), with the shear strength of the
+        evaluation's own symmetric stress, whose derivative (through D) the tangent
+        carries, so Newton stays quadratic where a bound is active."""
+        ne, nq = self.dx.shape
+        ref = state.get("couple_ref", 0.0)
+        kappa = self._kappa(u) - ref
+        sin_phi, cos_phi = np.sin(np.radians(mat.phi)), np.cos(np.radians(mat.phi))
+        strength = sin_phi * 0.5 * (sig[:, XX, XX] + sig[:, ZZ, ZZ]) + mat.c * cos_phi
+        d_strength = np.where(strength[:, None] > 0, 0.5 * sin_phi * (D[:, 0] + D[:, 1]), 0.0)
+        if not self.plasticity:
+            # an elastic body has no strength to bound them by
+            strength, d_strength = np.full_like(strength, np.inf), 0.0 * d_strength
+        kappa_p = state.get("couple_p", ref + np.zeros_like(kappa)) - ref
+        s, Dc, g, kappa_p = couple_update(kappa, kappa_p, strength, *self._couple,
+                                          mat.viscous_ratio)
+        fe = (self._BcW @ s.reshape(ne, nq * 3, 1))[..., 0]
+        force = np.bincount(self._cdofs.ravel(), fe.ravel(), minlength=self.ndofs)
+        M = (Dc.reshape(ne, nq, 3, 3) @ self._Bc
+             + g.reshape(ne, nq, 3, 1) * (d_strength.reshape(ne, nq, 1, 3) @ self._B18))
+        new = dict(new, couple_p=kappa_p + ref)
+        if "couple_ref" in state:
+            new["couple_ref"] = state["couple_ref"]
+        return force, self._BcW @ M.reshape(ne, nq * 3, -1), new
 
     def _projector(self):
         """L2 projection of quadrature values onto continuous P1 (factorised once).

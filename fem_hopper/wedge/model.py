@@ -51,6 +51,7 @@ from ..errors import CaseError
 from ..material.mohr_coulomb import MohrCoulomb
 from .assembly import PlaneStrainFE, lumped_boundary_mass
 from .branch import WedgeBranch
+from .cosserat import couple_state
 from .linear import PARDISO_MISSING, Reduction, linear_solver, pardiso_available
 from .mesh import load_mesh
 from .regularised import VISCOSITY_2D, WedgeRegularised
@@ -268,14 +269,23 @@ class WedgeFE(WedgeRegularised, WedgeWalls, WedgeBranch, WedgeStates, PlaneStrai
     def commit(self, trial, u1):
         """The converged material state, with u1 as the pseudo-time of the
         viscous regularisation (``material_for`` reads it)."""
-        return {"eps_p": trial["eps_p"], "region": trial["region"], "u1": u1}
+        return {"eps_p": trial["eps_p"], "region": trial["region"], "u1": u1,
+                **couple_state(trial)}
 
     def rescaled_state(self, state, factor):
         """The committed state of this self-similar problem at ``factor`` times the
         load: the plastic strains scale with the load, the regions stay (used by the
         driver's rescaled filling, :func:`fem_hopper.walks.rescaled_increment`)."""
-        return {"eps_p": factor * state["eps_p"], "region": state["region"],
-                "u1": state["u1"]}
+        scaled = {"eps_p": factor * state["eps_p"], "region": state["region"],
+                  "u1": state["u1"]}
+        scaled.update({k: factor * v for k, v in couple_state(state).items()})
+        return scaled
+
+    def couple_active(self, state):
+        """The micro-rotations act from the end of filling (the state that holds
+        their reference, set at load 1), so filling is the classical continuum's,
+        untouched; they measure from the end of filling."""
+        return "couple_ref" in state
 
     def summary_fields(self):
         """Model settings for summary.json: the regularising cohesion, the

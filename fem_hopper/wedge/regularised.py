@@ -169,7 +169,8 @@ class WedgeRegularised:
                "applies_to": "discharge only (filling has no outlet motion)",
                # the internal length of the micro-rotations (wedge/cosserat.py), l / z1
                "cosserat_length_2d": self.case.cosserat_length_2d,
-               "continuum": ("Cosserat (elastic micro-rotations), filling and discharge"
+               "continuum": ("Cosserat (micro-rotations, skew stress bounded by the "
+                             "shear strength), in discharge; filling classical"
                              if self.case.cosserat_length_2d > 0 else "classical")}
         if self.viscosity > 0 and self.case.plasticity:
             within, rows = MEASURED_ROWS_WITHIN_CRITERION
