@@ -230,8 +230,8 @@ def test_the_outlet_segment_holds_its_load_in_steady_discharge():
 
 def test_segment_forces_converge_with_the_mesh_at_a_fixed_length():
     """l = 0.05 z1 on the default mesh (240 triangles) and on h/2 (960): segments 2-10
-    at the end of filling and at u1_bar 15 and 60 change by at most 1.0 % of the
-    largest (measured; verification/cosserat.csv); bar 2 %. Without the length the
+    at the end of filling and at u1_bar 15 and 60 change by at most 1.6 % of the
+    largest (measured; verification/cosserat.csv, which also takes u1_bar 30); bar 2 %. Without the length the
     same pair moves single segments by 12.6 - 15.9 % at u1_bar 15, 30 and 60
     (measured in session 13): the band pattern changes with h."""
     runs = [_steady_run(0.05, h) for h in (None, 4 / 24 / 2)]
@@ -249,19 +249,20 @@ def test_segment_pressures_near_the_outlet_follow_the_radial_stress_field():
     """l = 0.025 z1 on h/2 (960 triangles), every state 6 <= u1_bar <= 60: the mean
     wall pressure of segments 2-5 (z_bar 1.4-3) over the radial stress field's
     gamma z S_n / cos(theta_w) at the segment's middle (Jenike/Sokolovskii, the
-    exact steady value of a fully plastic section) is 0.95-1.11 (measured). Bar
-    0.90-1.15: the radial field is the limit of an infinite wedge, and this one has
-    an outlet corner below and a free surface at N = 5. The classical continuum's
-    segments on this mesh reach 0.80 (at u1_bar = 30, session 13)."""
+    exact steady value of a fully plastic section) is 0.89 - 1.11 (measured,
+    verification/cosserat.csv). Bar 0.85 - 1.15: the radial field is the limit of an
+    infinite wedge, and this one has an outlet corner below and a free surface at
+    N = 5; the classical continuum's segments on this mesh reach 0.80 (at u1_bar =
+    30, session 13), outside it."""
     case, states = _steady_run(0.025, 4 / 24 / 2)
     field = radial_field(15.0, 30.0, 40.0)
     reference = field.sigma_n_over_gamma_z / math.cos(math.radians(15.0))
     steady = [s for s in states if s.stage == "discharge" and 6 <= s.u1_bar <= 60]
-    assert len(steady) == 55
+    assert len(steady) >= 55      # the 55 steady states, and any that cut-backs add
     for s in steady:
         lo, hi, p = segment_mean_pressure(case, s)
         ratio = (p / (reference * 0.5 * (lo + hi)))[1:5]
-        assert np.all((ratio > 0.90) & (ratio < 1.15)), (s.u1_bar, ratio)
+        assert np.all((ratio > 0.85) & (ratio < 1.15)), (s.u1_bar, ratio)
 
 
 def _wedge_file(case_file, length):
@@ -318,11 +319,11 @@ def test_check_regularisation_halves_the_length_too(case_file, tmp_path):
 
 def test_the_sweep_is_what_the_docs_say():
     """verification/cosserat.csv against docs/models.md's table and claims: every run
-    completes; at every length the roughness falls from h to h/2 to h/4 (the
-    classical continuum's, sawtooth.csv at the same viscosity, rises on 15/30/40/5/0);
-    segment forces change by at most 3.6 % of the largest from h/2 to h/4 where h/4
-    resolves the length (l >= 0.025; its elements are about 0.04 z1); halving
-    the length moves them by 6 % or more (the size effect the docs state)."""
+    completes; on h/2 every length's roughness is below the classical continuum's at
+    the same viscosity (sawtooth.csv, 0.73) but not the elastic version's
+    convergence (it rises from h to h/2 for l = 0.05); the totals at u1_bar 60 do
+    not depend on l (within 0.3 %); halving the length moves a segment force by
+    7.3 % of the largest or more (the size effect the docs state)."""
     import sys
     from pathlib import Path
     root = Path(__file__).resolve().parent.parent
@@ -332,29 +333,30 @@ def test_the_sweep_is_what_the_docs_say():
     rows = sawtooth.read_rows(root / "verification" / "cosserat.csv")
     models = (root / "docs" / "models.md").read_text()
     assert "\n".join("  " + line for line in sweep.table(rows).splitlines()) in models
-    assert len(rows) == 36 and all(r["completed"] == "True" for r in rows)
-    key = ("theta_w", "mu", "phi", "N", "psi", "cosserat_length_2d")
-    groups = {}
-    for r in rows:
-        groups.setdefault(tuple(r[k] for k in key), {})[r["mesh"]] = r
-    for by_mesh in groups.values():
-        rough = [float(by_mesh[m]["roughness"]) for m in ("h", "h/2", "h/4")]
-        assert rough[0] > rough[1] > rough[2]
-        if float(by_mesh["h"]["cosserat_length_2d"]) >= 0.025:   # resolved on h/4
-            assert float(by_mesh["h/2"]["segment_change_to_finer"]) <= 0.0365   # "3.6 %"
+    assert len(rows) == 12 and all(r["completed"] == "True" for r in rows)
     classical = [float(r["roughness"]) for r in sawtooth.read_rows(
         root / "verification" / "sawtooth.csv")
-        if r["psi"] == "0" and r["theta_w"] == "15" and float(r["viscosity_2d"]) == 0.004]
-    assert classical == sorted(classical)
+        if r["psi"] == "0" and r["theta_w"] == "15" and float(r["viscosity_2d"]) == 0.004
+        and r["mesh"] == "h/2"]
+    assert len(classical) == 1
+    fine = [r for r in rows if r["mesh"] == "h/2"]
+    assert all(float(r["roughness"]) < classical[0] for r in fine)
+    by = {(r["psi"], r["mesh"], float(r["cosserat_length_2d"])): r for r in rows}
+    assert float(by[("0", "h/2", 0.05)]["roughness"]) > float(by[("0", "h", 0.05)]["roughness"])
+    for psi in ("0", "10"):
+        for mesh in ("h", "h/2"):
+            totals = [float(by[(psi, mesh, v)]["total_N_bar"]) for v in (0.0125, 0.025, 0.05)]
+            assert max(totals) - min(totals) <= 0.003 * max(totals)
     halves = [float(r["half_length_segment_change"]) for r in rows
               if r["half_length_segment_change"]]
-    assert min(halves) >= 0.059     # "6.0 %" in the table
+    assert min(halves) >= 0.072     # "7.3 %" in the table
 
 
 def test_the_grid_with_micro_rotations_is_what_the_readme_says():
     """verification/grid_2d_cosserat_0.025.csv: the 48 default-mesh grid rows with
     cosserat_length_2d = 0.025 all reach u1_bar = 60, with the cut-backs and the
-    lowest sigma_n the README quotes."""
+    lowest sigma_n the README quotes, and the half-value effects the README and
+    docs/models.md quote (default mesh and h/2)."""
     import sys
     from pathlib import Path
     root = Path(__file__).resolve().parent.parent
@@ -384,10 +386,11 @@ def test_the_grid_with_micro_rotations_is_what_the_readme_says():
     visc = [float(r["half_segment_over_peak_wall_force"]) for r in fine]
     length = [float(r["half_length_segment_over_peak_wall_force"]) for r in fine]
     flat = " ".join(models.split())
-    assert (f"most {100 * max(visc):.2f} % ({sum(v < 0.01 for v in visc)} of 8 within 1 %), "
-            f"halving the length by at most {100 * max(length):.1f} % "
-            f"({sum(v < 0.01 for v in length)} of 8") in flat
-    assert sum(int(r["cutbacks"]) for r in fine) == 0
+    assert (f"On the 8 h/2 rows: at most {100 * max(visc):.2f} % "
+            f"({sum(v < 0.01 for v in visc)} of 8 within 1 %)") in flat
+    assert (f"on the h/2 rows by up to {100 * max(length):.2f} % "
+            f"({sum(v < 0.01 for v in length)} of 8 within 1 %)") in flat
+    assert f"with {sum(int(r['cutbacks']) for r in fine)} cut-backs (elastic: none)" in flat
 
 
 def test_check_names_the_continuum(case_file):

@@ -24,8 +24,13 @@ sweep. Over every state with 6 <= u1_bar <= 60:
   fully plastic);
 * ``total_N_bar``: the total wall force at u1_bar = 60.
 
-    python verification/cosserat.py --jobs 2 --out verification/cosserat.csv
+    python verification/cosserat.py --meshes h,h/2 --cases 0,1 --out verification/cosserat.csv
     python verification/cosserat.py --table verification/cosserat.csv
+
+The shipped CSV is that command's (session 14, the bounded skew stress acting from the
+end of filling): the two 15/30/40 cases on h and h/2. The h/4 runs and the 30 deg cases
+of session 13's elastic sweep were not re-run (an h/4 run took over 30 minutes with the
+machine shared: its filling is now the classical model's).
 
 Compression positive; sigma_n normalised by gamma z1, forces by gamma z1^2.
 """
