@@ -183,6 +183,7 @@ def couple_update(kappa, kappa_p, strength, ks, kb, viscous_ratio=0.0):
        bounded by l tau_y too, omega had no stiffness where both bounds were
        active, and Newton diverged on a test wedge (38 iterations) where this
        converges in 5.
+
     Inside the bound the update is the elastic one, whose Hessian is
     :func:`micro_rotation_operator`.
 
