@@ -179,7 +179,7 @@ class PlaneStrainFE:
                 force = force + fc
                 data += np.bincount(self._cslot, Kc.ravel(), minlength=p.nnz)
             else:
-                new = self._couple_held(u, new, load)
+                new = self._couple_held(u, state, new, load)
                 data[self._hold_slots] += self._hold
         K = sp.csr_matrix((data, p.indices, p.indptr), shape=p.shape, copy=False)
         # "force": the internal force of this evaluation, which the wall and outlet
@@ -194,16 +194,16 @@ class PlaneStrainFE:
     def _kappa(self, u):
         return np.einsum("eqai,ei->eqa", self._Bc, u[self._cdofs]).reshape(-1, 3)
 
-    def _couple_held(self, u, new, load):
+    def _couple_held(self, u, state, new, load):
         """The state of micro-rotations that do not act: omega held at 0 (the
-        tangent's omega rows get _hold), the current kappa as the plastic part (no
-        stress), and from the end of the ramp (load 1) also as the reference the
-        acting ones measure from."""
+        tangent's omega rows get _hold) and their plastic parts carried; at the end
+        of the ramp (load 1) the current kappa becomes both the reference the acting
+        ones measure from and their plastic part (no stress). kappa is computed only
+        there: nothing reads it before."""
+        if load < 1.0:
+            return dict(new, couple_p=state["couple_p"])
         kappa = self._kappa(u)
-        new = dict(new, couple_p=kappa)
-        if load >= 1.0:
-            new["couple_ref"] = kappa
-        return new
+        return dict(new, couple_p=kappa, couple_ref=kappa)
 
     def _couple_terms(self, u, state, sig, D, mat, new):
         """The micro-rotations' internal force, element tangents (e, 18, 18) and the
@@ -220,7 +220,7 @@ class PlaneStrainFE:
         if not self.plasticity:
             # an elastic body has no strength to bound them by
             strength, d_strength = np.full_like(strength, np.inf), 0.0 * d_strength
-        kappa_p = state.get("couple_p", ref + np.zeros_like(kappa)) - ref
+        kappa_p = state["couple_p"] - ref
         s, Dc, g, kappa_p = couple_update(kappa, kappa_p, strength, *self._couple,
                                           mat.viscous_ratio)
         fe = (self._BcW @ s.reshape(ne, nq * 3, 1))[..., 0]

@@ -1,5 +1,5 @@
-"""Micro-rotations (a Cosserat continuum) with bounded skew and couple stresses: an
-internal length for the 2D wedge.
+"""Micro-rotations (a Cosserat continuum) with a bounded skew stress and an elastic
+couple stress: an internal length for the 2D wedge.
 
 The option ``[solver] cosserat_length_2d`` = l / z1 > 0 gives every point of the
 wedge an independent rotation omega (about the out-of-plane axis, a scalar P2
