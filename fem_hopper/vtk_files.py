@@ -50,7 +50,10 @@ def _write_vtu_2d(path, case, fields):
         if name == "plastic_strain":
             data[name] = v
             continue
-        scale = dsc if name == "displacement" else sc
+        # a rotation is a strain (rad: displacement over length); a couple stress is a
+        # moment per area (N/m per unit thickness: stress times length)
+        scale = {"displacement": dsc, "micro_rotation": dsc / case.z1,
+                 "couple_stress": sc * case.z1}.get(name, sc)
         data[name] = v * scale
         data[name + "_bar"] = v
         if name == "stress":

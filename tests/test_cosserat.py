@@ -197,9 +197,11 @@ def _steady_run(length, h):
 
 
 def test_filling_is_the_classical_continuums_and_omega_starts_at_discharge():
-    """The micro-rotations start acting at the end of filling: every filling state's
-    segment forces are the classical model's to round-off (bar 1e-12 of the largest),
-    omega is 0 there, and the first discharge state differs (they act)."""
+    """The micro-rotations start acting at the end of filling: every filling state is
+    the classical model's to the last bit (held, they have no equations, and the
+    solves are the classical ones: a non-associated increment can have more than one
+    answer, so round-off alone may pick another), omega is 0 there, and the first
+    discharge state differs (they act)."""
     runs = []
     for length in (0.1, 0.0):
         case = _wedge(length)
@@ -209,7 +211,11 @@ def test_filling_is_the_classical_continuums_and_omega_starts_at_discharge():
     for a, b in zip(cosserat, classical):
         fa, fb = wall_forces(case, a)[2], wall_forces(case, b)[2]
         if a.stage == "filling":
-            assert np.abs(fa - fb).max() <= 1e-12 * np.abs(fb).max()
+            np.testing.assert_array_equal(fa, fb)
+            np.testing.assert_array_equal(a.sigma_n_bar, b.sigma_n_bar)
+            np.testing.assert_array_equal(a.fields["point_data"]["displacement"],
+                                          b.fields["point_data"]["displacement"])
+            assert a.residuals == b.residuals
             assert np.abs(a.fields["point_data"]["micro_rotation"]).max() == 0.0
         else:
             assert np.abs(fa - fb).max() > 1e-4 * np.abs(fb).max()
@@ -283,6 +289,33 @@ def test_run_states_the_continuum_and_writes_the_micro_rotation(case_file, tmp_p
     assert np.abs(omega).max() > 0
     with open(out / "wall_forces.csv") as f:
         assert len(list(csv.DictReader(f))) == 20
+
+
+def test_the_vtu_holds_the_skew_and_couple_stresses_in_their_units(case_file, tmp_path):
+    """Filling (micro-rotations held) writes zero skew and couple stresses; discharge
+    writes them, with the bound active somewhere (the outlet corner's flow). SI values
+    are the normalised ones times their own scales (a rotation gamma z1 / E, a couple
+    stress gamma z1^2, a skew stress gamma z1), on a case where those differ from 1."""
+    E, gamma, z1 = 2.0e6, 1.5e4, 0.5
+    case = case_file(hopper={"wall_friction": 20.0, "z1": z1, "z2": 3 * z1},
+                     material={"E": E, "gamma": gamma}, model={"kind": "2d"},
+                     discharge={"u1_bar_max": 1.0, "steps": 2, "record": [1.0]},
+                     solver={"cosserat_length_2d": 0.05})
+    out = tmp_path / "o"
+    r = cli("run", case, "--out", out, "--quiet")
+    assert r.returncode == 0, r.stderr
+    first, *_, last = sorted((out / "fields").glob("state_*.vtu"))
+    filled, discharged = meshio.read(first), meshio.read(last)
+    for name in ("skew_stress", "couple_stress", "micro_rotation"):
+        assert np.abs(filled.point_data[name]).max() == 0.0
+    assert np.abs(filled.cell_data["skew_bound_fraction"][0]).max() == 0.0
+    pd = discharged.point_data
+    assert pd["couple_stress"].shape[1] == 3 and np.abs(pd["couple_stress"][:, 1]).max() == 0
+    assert np.abs(pd["skew_stress_bar"]).max() > 0
+    assert discharged.cell_data["skew_bound_fraction"][0].max() > 0
+    for name, scale in (("micro_rotation", gamma * z1 / E), ("couple_stress", gamma * z1 ** 2),
+                        ("skew_stress", gamma * z1)):
+        np.testing.assert_allclose(pd[name], pd[name + "_bar"] * scale, rtol=1e-12)
 
 
 def test_a_negative_length_is_refused_in_one_line(case_file, tmp_path):

@@ -40,6 +40,9 @@ XX, YY, ZZ = 0, 1, 2  # tensor axes (x, y, z); y is the plane-strain direction
 class PlaneStrainFE:
     """Vector P2 plane strain on a skfem MeshTri whose coordinates are (x, z)."""
 
+    # whether the last evaluation held the micro-rotations (no equations for them)
+    rotations_held = False
+
     def __init__(self, mesh, material, plasticity=True):
         self.mesh = mesh
         self.material = material
@@ -80,14 +83,6 @@ class PlaneStrainFE:
                                    axis=-1)
         self.set_micro_rotation_length(length)
         self.weight = np.concatenate([self.weight, np.zeros(wb.N)])
-        # omega's diagonal while the micro-rotations do not act: k_s times each dof's
-        # share of its elements' area (the scale of the acting omega rows)
-        omega = n_u + np.arange(wb.N)
-        self._hold_slots = np.asarray(pattern[omega, omega]).ravel().astype(int)
-        area = np.bincount(wb.element_dofs.ravel(),
-                           np.tile(self.dx.sum(axis=1) / wb.element_dofs.shape[0],
-                                   wb.element_dofs.shape[0]), minlength=wb.N)
-        self._hold = self._couple[0] * area
 
     def set_micro_rotation_length(self, length):
         """Another internal length for the micro-rotations already added (the
@@ -174,13 +169,15 @@ class PlaneStrainFE:
         p = self._csr
         data = np.bincount(self._slot, Ke.ravel(), minlength=p.nnz)
         if self._Bc is not None:
-            if self.couple_active(state):
+            # held micro-rotations have no equations: the solve that follows this
+            # evaluation is then the displacements' alone (the wedge's correction)
+            self.rotations_held = not self.couple_active(state)
+            if self.rotations_held:
+                new = self._couple_held(u, state, new, load)
+            else:
                 fc, Kc, new = self._couple_terms(u, state, sig, D, mat, new)
                 force = force + fc
                 data += np.bincount(self._cslot, Kc.ravel(), minlength=p.nnz)
-            else:
-                new = self._couple_held(u, state, new, load)
-                data[self._hold_slots] += self._hold
         K = sp.csr_matrix((data, p.indices, p.indptr), shape=p.shape, copy=False)
         # "force": the internal force of this evaluation, which the wall and outlet
         # reactions are read from (the micro-rotations' share included)
@@ -195,11 +192,11 @@ class PlaneStrainFE:
         return np.einsum("eqai,ei->eqa", self._Bc, u[self._cdofs]).reshape(-1, 3)
 
     def _couple_held(self, u, state, new, load):
-        """The state of micro-rotations that do not act: omega held at 0 (the
-        tangent's omega rows get _hold) and their plastic parts carried; at the end
-        of the ramp (load 1) the current kappa becomes both the reference the acting
-        ones measure from and their plastic part (no stress). kappa is computed only
-        there: nothing reads it before."""
+        """The state of micro-rotations that do not act: omega held at 0 (not solved
+        for: its rows of the tangent stay empty) and their plastic parts carried; at
+        the end of the ramp (load 1) the current kappa becomes both the reference the
+        acting ones measure from and their plastic part (no stress). kappa is
+        computed only there: nothing reads it before."""
         if load < 1.0:
             return dict(new, couple_p=state["couple_p"])
         kappa = self._kappa(u)
@@ -227,7 +224,9 @@ class PlaneStrainFE:
         force = np.bincount(self._cdofs.ravel(), fe.ravel(), minlength=self.ndofs)
         M = (Dc.reshape(ne, nq, 3, 3) @ self._Bc
              + g.reshape(ne, nq, 3, 1) * (d_strength.reshape(ne, nq, 1, 3) @ self._B18))
-        new = dict(new, couple_p=kappa_p + ref)
+        # couple_stress and strength ride in the trial for the VTU (make_state);
+        # the committed state keeps only the plastic parts and the reference
+        new = dict(new, couple_p=kappa_p + ref, couple_stress=s, couple_strength=strength)
         if "couple_ref" in state:
             new["couple_ref"] = state["couple_ref"]
         return force, self._BcW @ M.reshape(ne, nq * 3, -1), new

@@ -232,6 +232,9 @@ class WedgeFE(WedgeRegularised, WedgeWalls, WedgeBranch, WedgeStates, PlaneStrai
 
         E = sp.csr_matrix((np.ones(free.size), (n_u + free, np.arange(free.size))),
                           shape=(n, free.size))
+        # omega's columns of T (the contact's released normals come after them)
+        start = self._T_bilateral.shape[1]
+        self._omega_columns = np.arange(start, start + free.size)
         self._T_bilateral = sp.hstack([rows(self._T_bilateral), E]).tocsr()
         self.T = self._T_bilateral
         self.P = self.T.T.tocsr()
@@ -309,25 +312,39 @@ class WedgeFE(WedgeRegularised, WedgeWalls, WedgeBranch, WedgeStates, PlaneStrai
         return R, K, trial
 
     def equations(self, R):
-        return self.P @ R
+        """The residual's components that must vanish: the reduced equations of the
+        last evaluation's system (the displacements' alone while the micro-rotations
+        are held, as in the classical model)."""
+        return (self._linear()[3] if self.rotations_held else self.P) @ R
 
     def _linear(self):
-        """(Reduction, solver) of this contact set, built once and kept.
+        """(Reduction, solver, T, P) of this contact set, built once and kept; while
+        the micro-rotations are held, of the displacements' unknowns alone.
 
         The cache is shared by the model's copies (start variants, contact
         sets); a node that flips back finds its set's analysis again. Bounded
         because one entry holds a factorisation (hundreds of MB at 30k triangles).
         """
-        key = self.released.tobytes()
+        held = self.rotations_held
+        key = (self.released.tobytes(), held)
         cache = self._linear_cache
         if key not in cache:
             if len(cache) >= LINEAR_CACHE:
                 old = cache.pop(next(iter(cache)))[1]
                 for k in self._linear_evicted:
                     self._linear_evicted[k] += getattr(old, k, 0)
-            cache[key] = (Reduction(self.P, self.T, self._csr),
-                          linear_solver(self.case.linear_solver, self.T.shape[1],
-                                        self.case.solver_threads))
+            T, P = self.T, self.P
+            if held:
+                # the displacements' unknowns alone, in the classical model's order:
+                # the classical reduced tangent and solves to the last bit, so that
+                # filling takes the classical path (a non-associated increment has
+                # more than one answer, and round-off picked another at 30k)
+                keep = np.setdiff1d(np.arange(T.shape[1]), self._omega_columns)
+                T = T[:, keep].tocsr()
+                P = T.T.tocsr()
+            cache[key] = (Reduction(P, T, self._csr),
+                          linear_solver(self.case.linear_solver, T.shape[1],
+                                        self.case.solver_threads), T, P)
         return cache[key]
 
     def reduced(self, K):
@@ -339,14 +356,14 @@ class WedgeFE(WedgeRegularised, WedgeWalls, WedgeBranch, WedgeStates, PlaneStrai
         dw[self.prescribed_dofs] = dwb
         if np.any(dwb):
             R = R + K[:, self.prescribed_dofs] @ dwb
-        reduction, solver = self._linear()
-        dw += self.T @ solver.solve(reduction(K), -(self.P @ R))
+        reduction, solver, T, P = self._linear()
+        dw += T @ solver.solve(reduction(K), -(P @ R))
         return dw
 
     def linear_solver_summary(self):
         """For summary.json: the linear solver asked for and used, and for Pardiso
         its analyses and the solves handed to SuperLU after its residual check."""
-        kept = [s for _, s in self._linear_cache.values()]
+        kept = [s for _, s, _, _ in self._linear_cache.values()]
         if not kept:   # nothing solved yet: build this contact set's
             kept = [self._linear()[1]]
         out = {"asked": self.case.linear_solver, "used": kept[-1].name}

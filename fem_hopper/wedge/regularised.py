@@ -34,6 +34,16 @@ MEASURED_ROWS_WITHIN_CRITERION = (42, 56)
 # half_envelope_over_peak_wall_force): what the loads reach, not when
 MEASURED_HALF_ENVELOPE_EFFECT = 0.02766
 MEASURED_ENVELOPE_ROWS_WITHIN_CRITERION = (52, 56)
+# changes that are no rate effect, on the 48 default-mesh rows
+# (verification/branch_noise.py; tests/test_branch_noise.py keeps these equal to
+# verification/branch_noise.csv): the largest change of a segment force over the
+# peak wall force with the viscosity 1 % larger or smaller, and with twice the
+# increments; and of the default-mesh rows above the criterion, how many see one
+# of those changes above it too (the half change there is noise between the answers
+# of non-unique increments, not the viscosity's effect)
+MEASURED_ONE_PERCENT_EFFECT = 0.04254
+MEASURED_TWICE_INCREMENTS_EFFECT = 0.03551
+MEASURED_NOISE_ROWS = (10, 11)
 
 
 # the viscosity walk (``viscous_paths``): the Duvaut-Lions ratio q it starts from,
@@ -184,6 +194,20 @@ class WedgeRegularised:
                 "measured_by": "verification/grid_2d.py --half (verification/grid_2d.csv)",
                 "note": "the grid's largest, not this run's: fem-hopper run "
                         "--check-regularisation measures this run's"}
+            noisy, above = MEASURED_NOISE_ROWS
+            reg["noise_on_grid"] = {
+                "one_percent_viscosity_change_over_peak_wall_force":
+                    MEASURED_ONE_PERCENT_EFFECT,
+                "twice_the_increments_change_over_peak_wall_force":
+                    MEASURED_TWICE_INCREMENTS_EFFECT,
+                "default_mesh_rows_above_criterion_where_these_exceed_it_too":
+                    f"{noisy} of {above}",
+                "measured_by": "verification/branch_noise.py "
+                               "(verification/branch_noise.csv)",
+                "note": "changes that are no rate effect move single segment forces of "
+                        "N = 5 rows as much as halving the viscosity does: there the "
+                        "half-value change is the noise between the answers of "
+                        "non-unique increments, not the viscosity's effect"}
         return reg
 
     def failure_hint(self, filling=False):

@@ -59,6 +59,8 @@ class WedgeStates:
         fields["cell_data"] = {
             "plastic_fraction": (reg != 0).mean(axis=1),
             "plastic_passive_fraction": ((reg != 0) & passive).mean(axis=1)}
+        if self.rotation_basis is not None:
+            self._couple_fields(trial, fields)
         # the slice theory's stage names do not fit the 2D wall, where the passive zone
         # comes in patches: 2D states are "filling" or "discharge", and the measured
         # passive fraction of the wall and plastic fraction of the section say the rest
@@ -147,6 +149,26 @@ class WedgeStates:
                 "cells": [("line3", cells)],
                 "point_data": {"sigma_n_bar": p_wall, "tau_w_bar": mobilised * p_wall,
                                "z_bar": xz[1]}}
+
+    def _couple_fields(self, trial, fields):
+        """The micro-rotations' stresses for the VTU, in place on ``fields``:
+        ``skew_stress`` tau and ``couple_stress`` (m_x, 0, m_z) at the points
+        (projected as the stress is) and the cell share of quadrature points whose
+        skew stress is at its bound tau_y (``skew_bound_fraction``). Zero where they
+        do not act (filling), which they then do not: omega is held at 0."""
+        ne, nq = self.dx.shape
+        s = trial.get("couple_stress")
+        if s is None:
+            s, bound = np.zeros((ne * nq, 3)), np.zeros((ne, nq), dtype=bool)
+        else:
+            # the viscous bound leaves tau a little above tau_y (its overstress)
+            bound = (np.abs(s[:, 0]) >= (1 - 1e-9) * np.maximum(trial["couple_strength"], 0)
+                     ).reshape(ne, nq)
+        nodal = self.project(s)
+        fields["point_data"]["skew_stress"] = nodal[:, 0]
+        fields["point_data"]["couple_stress"] = np.c_[nodal[:, 1], np.zeros(len(nodal)),
+                                                      nodal[:, 2]]
+        fields["cell_data"]["skew_bound_fraction"] = bound.mean(axis=1)
 
     def _fields(self, u, nodal):
         """Point fields for the VTU on the P2 mesh itself: every vertex and mid-side
