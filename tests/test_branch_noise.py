@@ -79,8 +79,12 @@ def test_the_half_viscosity_changes_it_reproduces_are_the_grid_csvs():
         assert float(r["half_segment"]) == pytest.approx(float(grid[key]), rel=2e-3), key
 
 
+def _default_mesh():
+    return [r for r in _rows() if r["mesh"] == "h"]
+
+
 def test_what_the_readme_and_docs_say_of_it_is_what_it_measured():
-    rows = _rows()
+    rows = _default_mesh()
 
     def f(r, k):
         return float(r[k])
@@ -108,7 +112,7 @@ def test_what_the_readme_and_docs_say_of_it_is_what_it_measured():
 
 
 def test_summary_json_quotes_the_study():
-    rows = _rows()
+    rows = _default_mesh()
 
     def f(r, k):
         return float(r[k])

@@ -96,9 +96,7 @@ def one_row(job):
     return out
 
 
-def read_rows(path):
-    with open(path, newline="") as f:
-        return list(csv.DictReader(f))
+read_rows = grid_2d.read_rows
 
 
 def table(rows):

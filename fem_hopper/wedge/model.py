@@ -337,8 +337,9 @@ class WedgeFE(WedgeRegularised, WedgeWalls, WedgeBranch, WedgeStates, PlaneStrai
             if held:
                 # the displacements' unknowns alone, in the classical model's order:
                 # the classical reduced tangent and solves to the last bit, so that
-                # filling takes the classical path (a non-associated increment has
-                # more than one answer, and round-off picked another at 30k)
+                # filling is the classical one (a non-associated increment can have
+                # more than one answer, which round-off can choose between), and a
+                # system without omega's unknowns (half as many again) to factorise
                 keep = np.setdiff1d(np.arange(T.shape[1]), self._omega_columns)
                 T = T[:, keep].tocsr()
                 P = T.T.tocsr()
