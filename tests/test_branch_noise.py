@@ -109,6 +109,14 @@ def test_what_the_readme_and_docs_say_of_it_is_what_it_measured():
     assert f"up to {100 * max(steps):.2f} %" in flat
     assert (f"{len(smooth)} of the {len(n15)} N = 15 rows read {min(smooth):.3f} - "
             f"{max(smooth):.3f}") in flat
+    half2 = [r for r in _rows() if r["mesh"] == "h/2"]
+    fail2 = [max(f(r, "minus1_segment"), f(r, "plus1_segment"), f(r, "steps2_segment"))
+             for r in half2 if f(r, "half_segment") >= 0.01]
+    assert all(c >= 0.01 for c in fail2)
+    tri = sorted(int(r["triangles"]) for r in half2)
+    assert (f"On the {len(half2)} h/2 rows ({tri[0]}-{tri[-1]} triangles) all {len(fail2)} "
+            f"above the bar have a control above it too ({100 * min(fail2):.2f} - "
+            f"{100 * max(fail2):.2f} %)") in flat
 
 
 def test_summary_json_quotes_the_study():
