@@ -154,8 +154,8 @@ class WedgeStates:
         """The micro-rotations' stresses for the VTU, in place on ``fields``:
         ``skew_stress`` tau and ``couple_stress`` (m_x, 0, m_z) at the points
         (projected as the stress is) and the cell share of quadrature points whose
-        skew stress is at its bound tau_y (``skew_bound_fraction``). Zero where they
-        do not act (filling), which they then do not: omega is held at 0."""
+        skew stress is at its bound tau_y (``skew_bound_fraction``). All zero in
+        filling, where they do not act (omega is held at 0)."""
         ne, nq = self.dx.shape
         s = trial.get("couple_stress")
         if s is None:
