@@ -234,6 +234,9 @@ def test_the_outlet_segment_holds_its_load_in_steady_discharge():
     assert abs(b.sum() - a.sum()) <= 0.005 * a.sum()
 
 
+# slow (about 4 and 2.5 minutes: the h/2 runs); CI runs the default-mesh steady
+# run of the outlet-segment test and the filling, tangent and output tests
+@pytest.mark.slow
 def test_segment_forces_converge_with_the_mesh_at_a_fixed_length():
     """l = 0.05 z1 on the default mesh (240 triangles) and on h/2 (960): segments 2-10
     at the end of filling and at u1_bar 15 and 60 change by at most 1.6 % of the
@@ -251,6 +254,9 @@ def test_segment_forces_converge_with_the_mesh_at_a_fixed_length():
         assert np.abs(coarse[1:] - fine[1:]).max() <= 0.02 * fine.max()
 
 
+# slow (about 4 and 2.5 minutes: the h/2 runs); CI runs the default-mesh steady
+# run of the outlet-segment test and the filling, tangent and output tests
+@pytest.mark.slow
 def test_segment_pressures_near_the_outlet_follow_the_radial_stress_field():
     """l = 0.025 z1 on h/2 (960 triangles), every state 6 <= u1_bar <= 60: the mean
     wall pressure of segments 2-5 (z_bar 1.4-3) over the radial stress field's
