@@ -18,7 +18,7 @@ from .case import load_case, read_toml, with_overrides
 from .errors import CaseError, TheoryInvalidError
 from .output import prepare_out_dir
 from .progress import Bar, Progress
-from .regularisation import half_value_checks
+from .regularisation import CONTROL_FACTOR, half_value_checks
 from .run import check_case, model_for, planned_increments
 from .session import CHECKPOINT, load_checkpoint, run_to_folder
 from .studies.chart import load_sweep, run_chart, write_chart
@@ -146,8 +146,10 @@ def _execute(args, case, model, out, check, resume=None):
     again = Progress(args.quiet, planned_increments(case), case.u1_bar_max,
                      label="half value")
     if check and not args.quiet:
-        halves = [f"{name} = {half:g}" for _, _, name, half, _ in half_value_checks(model)]
-        print(f"--check-regularisation: the run is repeated with {' and then '.join(halves)} "
+        runs = [f"{name} = {half:g} and {CONTROL_FACTOR * 2 * half:g} (the control: "
+                f"{100 * (CONTROL_FACTOR - 1):g} % more)"
+                for _, _, name, half, _ in half_value_checks(model)]
+        print(f"--check-regularisation: the run is repeated with {', then '.join(runs)} "
               "at its end", file=sys.stderr)
     try:
         o = run_to_folder(case, out, model, progress, check_regularisation=check,
@@ -180,7 +182,25 @@ def _effect_line(effect, what="the viscosity"):
             f"{100 * x:.3g} % of the peak wall force (segment {effect['segment']}, u1_bar "
             f"{effect['at_u1_bar']:.4g}; criterion {100 * effect['criterion']:g} %: "
             f"{'met' if effect['below_criterion'] else 'NOT met'}), the largest segment "
-            f"force it reaches by {100 * effect['envelope_change_over_peak_wall_force']:.3g} %")
+            f"force it reaches by {100 * effect['envelope_change_over_peak_wall_force']:.3g} %"
+            + _control_words(effect))
+
+
+def _control_words(effect):
+    """What the control run says of the half change: the run's own branch noise."""
+    control = effect.get("control")
+    if control is None:
+        return ""
+    if "run_failed" in control:
+        return f"; the control run stopped: {control['run_failed']}"
+    x = control["segment_change_over_peak_wall_force"]
+    words = (f"; {100 * (CONTROL_FACTOR - 1):g} % more of it moves one by {100 * x:.3g} % "
+             f"(noise ratio {effect['noise_ratio']:.2g}; a smooth effect reads about "
+             f"{2 * (CONTROL_FACTOR - 1):.2g})")
+    if effect["branch_noise_reaches_criterion"]:
+        words += (": this run's branch noise alone reaches the criterion, so the half "
+                  "change is no measure of the effect; read the envelope or the total")
+    return words
 
 
 def cmd_verify(args):
@@ -295,8 +315,10 @@ def build_parser():
     r.add_argument("--force", action="store_true", help="overwrite a non-empty --out")
     r.add_argument("--quiet", action="store_true", help="no progress on stderr")
     r.add_argument("--check-regularisation", action="store_true",
-                   help="2D: run again with half the discharge viscosity and write how much "
-                        "the wall segment forces move into summary.json (twice the time)")
+                   help="2D: run again with half the discharge viscosity (and the "
+                        "micro-rotation length), then with 1 %% more of it (the control: "
+                        "the run's own branch noise), and write how much the wall segment "
+                        "forces move into summary.json (three times the time)")
     r.add_argument("--resume", metavar="DIR",
                    help="continue the stopped 1d/2d run in DIR from its last converged "
                         "increment (same results as an uninterrupted run)")

@@ -15,6 +15,13 @@ forces of one run move from state to state by up to 1-1.6 % of the peak wall
 force, and the viscosity shifts when they move, so the state-by-state change
 can exceed the change of what the run's loads reach.
 
+A run's own branch noise is measured by a control: the same case with 1 % more of
+the value (``CONTROL_FACTOR``), which no rate or size effect moves by more than
+about a fiftieth of what halving does. Where it moves a segment force as much as
+halving, the change is the choice between the answers of a non-unique plastic
+increment, not the regularisation's effect (``verification/branch_noise.py``
+measures both over the robustness grid).
+
 Example
 -------
 >>> import numpy as np
@@ -39,6 +46,12 @@ from .wall_forces import wall_forces
 # the criterion of issue 15: the half-viscosity run's segment forces within this
 # fraction of the peak wall force (the run's largest total normal wall force)
 CRITERION = 0.01
+
+# the control run's factor on the halved value. A smooth effect is about linear over
+# a change this small, so it moves the loads by (1.01 - 1) / (1 - 0.5) = 0.02 of the
+# half change (the noise ratio); branch noise moves them by as much as halving.
+# 1 % is large enough that round-off alone does not make the control a copy
+CONTROL_FACTOR = 1.01
 
 
 def segment_normal_forces(case: Case, state) -> np.ndarray:
@@ -70,8 +83,16 @@ def force_change(forces: dict, other: dict) -> dict:
             "at_u1_bar": at, "segment": segment, "states_compared": len(common)}
 
 
-def _half_run(other_model, forces, progress, key, half):
-    """The second run's :func:`force_change` against ``forces``, under ``key``."""
+def noise_ratio(half: float, control: float) -> float:
+    """The control's segment change over the half change (both
+    ``segment_change_over_peak_wall_force``): about 0.02 for a smooth effect of the
+    value, about 1 where the half change is branch noise."""
+    return control / half if half > 0 else float("nan")
+
+
+def _second_run(other_model, forces, progress):
+    """:func:`force_change` of ``other_model``'s run against ``forces``, or
+    ``(None, why it stopped)``."""
     other_case = other_model.case
     other = {}
     try:
@@ -80,25 +101,60 @@ def _half_run(other_model, forces, progress, key, half):
             if progress is not None:
                 progress(state)
     except SolverError as exc:
-        return {key: half, "half_run_failed": f"{exc.where}: {exc}"}
-    change = force_change(forces, other)
-    return {key: half, **change, "criterion": CRITERION,
-            "below_criterion": change["segment_change_over_peak_wall_force"] < CRITERION}
+        return None, f"{exc.where}: {exc}"
+    return force_change(forces, other), ""
+
+
+def _half_run(copy, value, forces, progress, key, control):
+    """The half run's :func:`force_change` against ``forces`` under ``key``; with
+    ``control``, the control run's beside it. ``copy(v)`` is the model with the
+    value ``v``."""
+    half = 0.5 * value
+    change, why = _second_run(copy(half), forces, progress)
+    if change is None:
+        return {key: half, "half_run_failed": why}
+    out = {key: half, **change, "criterion": CRITERION,
+           "below_criterion": change["segment_change_over_peak_wall_force"] < CRITERION}
+    if control:
+        out.update(_control(copy, value, forces, progress, change))
+    return out
+
+
+def _control(copy, value, forces, progress, half_change):
+    """The control run's fields: its value and change, the noise ratio, and whether
+    the run's own noise reaches the criterion."""
+    more = CONTROL_FACTOR * value
+    change, why = _second_run(copy(more), forces, progress)
+    if change is None:
+        return {"control": {"value": more, "run_failed": why}}
+    keys = ("segment_change_over_peak_wall_force", "total_change_over_peak_wall_force",
+            "envelope_change_over_peak_wall_force", "at_u1_bar", "segment")
+    seg = change["segment_change_over_peak_wall_force"]
+    return {"control": {"value": more, **{k: change[k] for k in keys}},
+            "noise_ratio": noise_ratio(half_change["segment_change_over_peak_wall_force"], seg),
+            "branch_noise_reaches_criterion": seg >= CRITERION}
 
 
 def half_viscosity_effect(case: Case, model, forces: dict,
-                          progress: Callable | None = None) -> dict:
+                          progress: Callable | None = None, control: bool = False) -> dict:
     """Run ``case`` again with half of ``model.viscosity`` and compare its wall loads.
 
     The second run is ``model``'s copy with half the viscosity
     (``model.with_viscosity``), on the same mesh whatever made it. ``forces`` are
     the first run's segment forces by u1_bar (rounded to 9 digits), ``progress``
-    is called with each State of the second run. Returns the half viscosity,
-    :func:`force_change`'s fields and ``below_criterion``, or the reason the second
-    run stopped (``half_run_failed``: where, and why).
+    is called with each State of the second run (and of the control's). Returns the
+    half viscosity, :func:`force_change`'s fields and ``below_criterion``, or the
+    reason the second run stopped (``half_run_failed``: where, and why).
+
+    With ``control`` a third run has ``CONTROL_FACTOR`` times the viscosity:
+    ``control`` holds its value and change (or ``run_failed``), ``noise_ratio``
+    the ratio of its segment change to the half run's, and
+    ``branch_noise_reaches_criterion`` whether that 1 % change alone moves a
+    segment force by the criterion or more (then the half change is no measure of
+    a rate effect).
     """
-    half = 0.5 * model.viscosity
-    return _half_run(model.with_viscosity(half), forces, progress, "half_viscosity_2d", half)
+    return _half_run(model.with_viscosity, model.viscosity, forces, progress,
+                     "half_viscosity_2d", control)
 
 
 def half_value_checks(model) -> list[tuple[str, str, str, float, Callable]]:
@@ -114,10 +170,9 @@ def half_value_checks(model) -> list[tuple[str, str, str, float, Callable]]:
 
 
 def half_length_effect(case: Case, model, forces: dict,
-                       progress: Callable | None = None) -> dict:
+                       progress: Callable | None = None, control: bool = False) -> dict:
     """As :func:`half_viscosity_effect`, for half the micro-rotations' internal length
     (``[solver] cosserat_length_2d``, ``model.with_cosserat_length``): the size
-    effect of the length on the run's wall loads."""
-    half = 0.5 * model.cosserat_length
-    return _half_run(model.with_cosserat_length(half), forces, progress,
-                     "half_cosserat_length_2d", half)
+    effect of the length on the run's wall loads (the control: 1 % more length)."""
+    return _half_run(model.with_cosserat_length, model.cosserat_length, forces, progress,
+                     "half_cosserat_length_2d", control)

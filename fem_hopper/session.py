@@ -146,7 +146,7 @@ def run_to_folder(case: Case, out, model=None, on_state: Callable | None = None,
         if check and status == "completed":
             reg = dict(extra["regularisation"])
             for key, _, _, _, effect in half_value_checks(model):
-                reg[key] = effect(case, model, forces, on_check)
+                reg[key] = effect(case, model, forces, on_check, control=True)
             extra["regularisation"] = reg
     results = key_results(case, fe_results) if status == "completed" else {}
     summary = writer.finish(status, reason, where, results, extra or None)

@@ -341,13 +341,18 @@ def test_check_regularisation_halves_the_length_too(case_file, tmp_path):
                      solver={"cosserat_length_2d": 0.2, "viscosity_2d": 0.0})
     r = cli("run", case, "--out", out, "--check-regularisation")
     assert r.returncode == 0, r.stderr
-    assert "cosserat_length_2d = 0.1 at its end" in r.stderr
+    assert "cosserat_length_2d = 0.1 and 0.202 (the control: 1 % more) at its end" in r.stderr
     assert "half the micro-rotation length moves a wall segment force by" in r.stderr
     reg = json.loads((out / "summary.json").read_text())["regularisation"]
     assert "half_value_effect" not in reg
     effect = reg["half_length_effect"]
     assert effect["half_cosserat_length_2d"] == 0.1 and effect["states_compared"] == 3
     assert effect["segment_change_over_peak_wall_force"] > 0
+    # the control: the same run with 1 % more length, its change beside the half one's
+    assert effect["control"]["value"] == pytest.approx(0.202, rel=1e-12)
+    assert effect["noise_ratio"] == (effect["control"]["segment_change_over_peak_wall_force"]
+                                     / effect["segment_change_over_peak_wall_force"])
+    assert f"noise ratio {effect['noise_ratio']:.2g}" in r.stderr
     fe = WedgeFE(_wedge(0.2), h=0.6)
     half = fe.with_cosserat_length(0.1)
     fresh = WedgeFE(_wedge(0.1), h=0.6)

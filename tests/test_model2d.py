@@ -745,14 +745,28 @@ def test_the_half_viscosity_check_runs_on_the_first_runs_mesh():
     def forces(c, m):
         return {round(s.u1_bar, 9): segment_normal_forces(c, s) for s, _, _ in run_case(c, m)}
 
+    def fresh(eta):
+        c = with_overrides(case, viscosity_2d=eta)
+        return force_change(first, forces(c, WedgeFE(c, h=0.4)))
+
     first = forces(case, model)
-    effect = half_viscosity_effect(case, model, first)
+    effect = half_viscosity_effect(case, model, first, control=True)
     half = 0.5 * model.viscosity
-    fresh_case = with_overrides(case, viscosity_2d=half)
-    expected = force_change(first, forces(fresh_case, WedgeFE(fresh_case, h=0.4)))
+    expected = fresh(half)
     assert effect["half_viscosity_2d"] == half
     assert effect["states_compared"] == len(first) == expected["states_compared"]
     # the same solves, so the same numbers to round-off (the segment change is
     # ~1e-3 of the peak wall force here; 1e-9 relative leaves room for solver noise)
-    for key in ("segment_change_over_peak_wall_force", "total_change_over_peak_wall_force"):
+    keys = ("segment_change_over_peak_wall_force", "total_change_over_peak_wall_force")
+    for key in keys:
         assert effect[key] == pytest.approx(expected[key], rel=1e-9, abs=1e-12)
+    # the control (the run's branch noise) is the case with 1 % more viscosity, on
+    # the same mesh, solved independently here as well
+    control = effect["control"]
+    assert control["value"] == pytest.approx(1.01 * model.viscosity, rel=1e-15)
+    expected = fresh(1.01 * model.viscosity)
+    for key in keys:
+        assert control[key] == pytest.approx(expected[key], rel=1e-9, abs=1e-12)
+    seg = control["segment_change_over_peak_wall_force"]
+    assert 0 < seg and effect["noise_ratio"] == seg / effect[keys[0]]
+    assert effect["branch_noise_reaches_criterion"] == (seg >= 0.01)

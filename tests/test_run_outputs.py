@@ -206,6 +206,11 @@ def test_check_regularisation_reports_the_half_viscosity_run(wedge_file, tmp_pat
     line = next(x for x in r.stderr.splitlines() if x.startswith("--check-regularisation: half"))
     assert f"{100 * effect['segment_change_over_peak_wall_force']:.3g} %" in line
     assert f"by {100 * effect['envelope_change_over_peak_wall_force']:.3g} %" in line
+    # the control run (1 % more viscosity) and its noise ratio, on the same line
+    assert effect["control"]["value"] == pytest.approx(0.00404, rel=1e-12)
+    x = effect["control"]["segment_change_over_peak_wall_force"]
+    assert f"1 % more of it moves one by {100 * x:.3g} %" in line
+    assert f"noise ratio {effect['noise_ratio']:.2g}" in line
     # a segment's largest force cannot move by more than the largest state-by-state change
     assert (effect["envelope_change_over_peak_wall_force"]
             <= effect["segment_change_over_peak_wall_force"] + 1e-15)

@@ -35,6 +35,7 @@ from concurrent.futures import ProcessPoolExecutor
 
 import grid_2d
 
+from fem_hopper import regularisation
 from fem_hopper.case import case_from_dict
 from fem_hopper.regularisation import CRITERION, force_change
 from fem_hopper.run import check_case
@@ -54,7 +55,7 @@ COLUMNS = (("mesh", "theta_w", "mu", "wall_law", "phi", "N", "psi", "triangles",
 def noise_ratio(half, minus1, plus1):
     """The larger 1 % change of a segment force over the half-viscosity change:
     about 0.02 for a smooth rate effect, about 1 where the change is noise."""
-    return max(minus1, plus1) / half if half > 0 else float("nan")
+    return regularisation.noise_ratio(half, max(minus1, plus1))
 
 
 def _forces(row, mesh, viscosity_factor, steps_factor):
@@ -63,7 +64,7 @@ def _forces(row, mesh, viscosity_factor, steps_factor):
               if viscosity_factor != 1.0 else None)
     d = grid_2d.case_dict(row, solver)
     d["discharge"]["steps"] = grid_2d.STEPS * steps_factor
-    h = None if mesh == "h" else (row["N"] - 1) / 24 / {"h/2": 2, "h/4": 4}[mesh]
+    h = grid_2d.mesh_size(row["N"], mesh)
     case = case_from_dict(d)
     check_case(case)
     model, states, seconds, stopped = grid_2d.run_case(case, h)

@@ -76,7 +76,7 @@ def segment_change(a, b):
 def one(job):
     """One (case, mesh, length): its CSV row, ratio profiles and segment forces."""
     (tw, mu, phi, n, psi), mesh, length = job
-    h = None if mesh == "h" else (n - 1) / 24 / {"h/2": 2, "h/4": 4, "h/8": 8}[mesh]
+    h = grid_2d.mesh_size(n, mesh)
     case = case_for(tw, mu, phi, n, psi, length)
     field = radial_field(tw, mu, phi)
     reference = field.sigma_n_over_gamma_z / math.cos(math.radians(tw))

@@ -145,6 +145,15 @@ def segments(case, states):
     return {round(s.u1_bar, 9): segment_normal_forces(case, s) for s, _ in states}
 
 
+def mesh_size(n, mesh):
+    """The element size of the named mesh "h", "h/2", "h/4" or "h/8" of a case with
+    N = z2/z1 (z1 = 1): None for "h" (the model's default, (z2 - z1)/24), else that
+    default halved once, twice or three times."""
+    if mesh == "h":
+        return None
+    return (n - 1) / 24 / {"h/2": 2, "h/4": 4, "h/8": 8}[mesh]
+
+
 def one_row(job):
     """Run one grid row; returns its CSV row as a dict."""
     row, mesh, folder, half, solver = job
@@ -156,7 +165,7 @@ def one_row(job):
             return None
         d["model"]["mesh"] = str(path)
     elif mesh != "h":
-        h = (row["N"] - 1) / 24 / {"h/2": 2, "h/4": 4}[mesh]
+        h = mesh_size(row["N"], mesh)
     case = case_from_dict(d)
     check_case(case)
     model, states, seconds, stopped = run_case(case, h)

@@ -98,7 +98,7 @@ def spread(ratios, profiles):
 def one(job):
     """One (case, mesh, viscosity): its CSV row and its profiles at PROFILE_STATES."""
     (tw, mu, phi, n, psi), mesh, eta, half = job
-    h = None if mesh == "h" else (n - 1) / 24 / {"h/2": 2, "h/4": 4, "h/8": 8}[mesh]
+    h = grid_2d.mesh_size(n, mesh)
     case = case_for(tw, mu, phi, n, psi, eta)
     field = radial_field(tw, mu, phi)
     reference = field.sigma_n_over_gamma_z / math.cos(math.radians(tw))

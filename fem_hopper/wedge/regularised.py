@@ -193,7 +193,8 @@ class WedgeRegularised:
                 "envelope_rows_within_criterion": f"{env_within} of {env_rows}",
                 "measured_by": "verification/grid_2d.py --half (verification/grid_2d.csv)",
                 "note": "the grid's largest, not this run's: fem-hopper run "
-                        "--check-regularisation measures this run's"}
+                        "--check-regularisation measures this run's, with a control "
+                        "run for its own branch noise"}
             noisy, above = MEASURED_NOISE_ROWS
             reg["noise_on_grid"] = {
                 "one_percent_viscosity_change_over_peak_wall_force":
