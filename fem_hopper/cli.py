@@ -260,12 +260,13 @@ def cmd_compare(args):
     check_compare(case)
     problem = prepare_out_dir(args.out, args.force, own=("comparison.csv", "comparison.md",
                                                          "comparison_wall_forces.csv",
-                                                         "theory", "1d", "2d"))
+                                                         "theory", "1d", "2d",
+                                                         "2d_refined"))
     if problem:
         return _err(problem)
     if not args.quiet:
         print("compare: running the theory, the 1D and the 2D model", file=sys.stderr)
-    table = run_compare(case, args.out, quiet=args.quiet)
+    table = run_compare(case, args.out, quiet=args.quiet, check_mesh=args.check_mesh)
     if not args.quiet:
         print(f"compare: {len(table)} states in {Path(args.out) / 'comparison.md'}",
               file=sys.stderr)
@@ -348,6 +349,10 @@ def build_parser():
     c2.add_argument("--out", required=True, help="output folder (refused if not empty)")
     c2.add_argument("--force", action="store_true", help="overwrite a non-empty --out")
     c2.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    c2.add_argument("--check-mesh", action="store_true",
+                    help="run the 2D model again on its mesh refined once (every triangle "
+                         "split in four, about 4-8x the 2D time) and state how far its "
+                         "segment forces move")
     c2.set_defaults(func=cmd_compare)
     ch = sub.add_parser("chart", help="slice-theory key results over a parameter grid")
     ch.add_argument("sweep", help="sweep file ([sweep] theta_w, wall_friction, phi, N lists)")

@@ -240,6 +240,9 @@ def test_compare_writes_the_three_models_side_by_side(wedge_file, tmp_path):
     for zone in ("Body of the wall", "Top quarter", "Near the outlet", "Segment forces",
                  "Overpressure"):
         assert zone in verdict
+    # without --check-mesh the verdict says the mesh effect was not measured, and how to
+    assert "**2D mesh effect**: not measured; `fem-hopper compare --check-mesh`" in verdict
+    assert not (out / "2d_refined").exists()
     # the verdict's total-force ratios are those of comparison_wall_forces.csv
     with open(out / "comparison_wall_forces.csv") as f:
         seg = list(csv.DictReader(f))

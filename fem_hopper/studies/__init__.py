@@ -1,7 +1,8 @@
 """Studies built on runs: the three-model comparison and the parameter charts.
 
 Lives here: ``fem-hopper compare`` (:mod:`.compare`: theory, 1D and 2D wall
-pressures of one case side by side), ``fem-hopper chart`` (:mod:`.chart`: key
+pressures of one case side by side; its report in :mod:`.compare_report`, the 2D
+mesh check of ``--check-mesh`` in :mod:`.compare_mesh`), ``fem-hopper chart`` (:mod:`.chart`: key
 results over a grid, with the 1D FE's chart points in :mod:`.chart_fe` and the
 grid's cases in :mod:`.grid`). Normalised units, compression positive.
 

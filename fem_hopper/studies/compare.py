@@ -8,7 +8,9 @@ pressures per state), one folder per model (``theory/``, ``1d/``, ``2d/``: what
 the differences (max, and at the peak) and how far the 2D stress departs from depending on z alone (the spread of sigma_z across
 the width, the width-mean of sigma_z against the slice's sigma_z, the shear at
 mid-width). Normalised units, compression positive. The 2D outlet corner is a
-stress singularity: 2D differences are taken over z_bar > 1.2.
+stress singularity: 2D differences are taken over z_bar > 1.2. The verdict and the
+files are written by :mod:`.compare_report`; ``--check-mesh``'s second 2D run on the
+refined mesh is measured by :mod:`.compare_mesh`.
 """
 
 from __future__ import annotations
@@ -27,14 +29,11 @@ from ..session import run_to_folder
 from ..theory.radial import radial_field
 from ..theory.slice_theory import SliceTheory
 from ..wall_forces import segment_means, wall_forces
+from ..wedge import WedgeFE
+from . import compare_mesh
+from .compare_report import MODELS, RADIAL_WINDOW, TOP_FRACTION, verdict, write_forces, write_md
 
-MODELS = ("theory", "1d", "2d")
-# where the radial stress field is compared: above the 2D outlet corner, near the outlet
-RADIAL_WINDOW = (1.2, 3.0)
 GRID = 201
-# the top part of the wall, z_bar > 1 + TOP_FRACTION (N - 1), is reported apart: the
-# 2D wall pressure falls off towards the free surface sooner than the slice's
-TOP_FRACTION = 0.75
 
 
 def intervals(z, zone):
@@ -59,16 +58,17 @@ def check_compare(case: Case) -> None:
                         f"is not < [material] phi = {case.phi:g} deg (the 2D model needs it)")
 
 
-def _recorded(case, kind, folder, quiet=True):
-    """Run one model into ``folder`` (what ``fem-hopper run`` writes: summary.json,
-    history.csv, wall_forces.csv, fields, plots) and return its recorded States
-    (end of filling first), the failure if any, the branch switches, and the
-    largest segment mean wall pressure of every discharge increment (for the
-    overpressure factor)."""
-    progress = Progress(quiet, planned_increments(case), case.u1_bar_max, label=kind)
+def _recorded(case, kind, folder, quiet=True, model=None, label=None):
+    """Run one model (``model``, else the case's) into ``folder`` (what ``fem-hopper
+    run`` writes: summary.json, history.csv, wall_forces.csv, fields, plots) and
+    return its recorded States (end of filling first), the failure if any, the
+    branch switches, and the largest segment mean wall pressure of every discharge
+    increment (for the overpressure factor)."""
+    progress = Progress(quiet, planned_increments(case), case.u1_bar_max,
+                        label=label or kind)
     folder.mkdir(parents=True, exist_ok=True)
     try:
-        o = run_to_folder(with_overrides(case, kind=kind), folder, on_state=progress)
+        o = run_to_folder(with_overrides(case, kind=kind), folder, model, on_state=progress)
     finally:
         progress.close()
     # the run's own records: its branch switches (2D) and every increment's largest
@@ -114,13 +114,15 @@ def width_profile(fields, levels):
     return out
 
 
-def run_compare(case: Case, out, quiet: bool = True) -> list[dict]:
+def run_compare(case: Case, out, quiet: bool = True, check_mesh: bool = False) -> list[dict]:
     """Run the three models and write the comparison into ``out``; returns the table rows.
 
     Progress of each model's run on stderr unless ``quiet``
-    (:class:`fem_hopper.progress.Progress`)."""
+    (:class:`fem_hopper.progress.Progress`). With ``check_mesh`` the 2D model runs
+    again on its mesh refined once (``2d_refined/``, :mod:`.compare_mesh`)."""
     out = Path(out)
     res = {m: _recorded(case, m, out / m, quiet) for m in MODELS}
+    mesh = _mesh_check(case, out, quiet, res["2d"][0]) if check_mesh else None
     radial = radial_field(case.theta_w, case.wall_friction, case.phi)
     th = SliceTheory.from_case(case)
     passive = (lambda zz: case.wall_factor * th.top.sigma_x(zz)) if case.plasticity else None
@@ -149,13 +151,24 @@ def run_compare(case: Case, out, quiet: bool = True) -> list[dict]:
         w = csv.writer(f)
         w.writerow(["state", "u1_bar", "z_bar"] + [f"sigma_n_bar_{m}" for m in MODELS])
         w.writerows(rows)
-    _write_forces(out / "comparison_wall_forces.csv", table)
+    write_forces(out / "comparison_wall_forces.csv", table)
     # the 2D States say where their wall values are read (above the outlet corner)
     corner = res["2d"][0][0].corner_z_bar if res["2d"][0] else float("nan")
-    verdict = _verdict(case, table, {m: res[m][3] for m in MODELS}, corner)
-    _write_md(case, out, table, {m: res[m][1] for m in MODELS}, corner, res["2d"][2], verdict)
+    lines = verdict(case, table, {m: res[m][3] for m in MODELS}, corner, mesh)
+    write_md(case, out, table, {m: res[m][1] for m in MODELS}, corner, res["2d"][2], lines,
+             None if mesh is None else mesh[0])
     return table
 
+
+def _mesh_check(case, out, quiet, coarse_states):
+    """The 2D run on its mesh refined once: (mesh_table rows, (triangles coarse,
+    fine), why the refined run stopped or "")."""
+    fine = WedgeFE(with_overrides(case, kind="2d"), refine=compare_mesh.REFINE)
+    states, why, _, _ = _recorded(case, "2d", out / "2d_refined", quiet, model=fine,
+                                  label="2d refined")
+    rows = compare_mesh.mesh_table(case, coarse_states, states)
+    triangles = fine.mesh.t.shape[1]
+    return rows, (triangles // 4 ** compare_mesh.REFINE, triangles), why
 
 def _against_radial(z, sn, st2d, radial, passive):
     """Ratios to the radial field's sigma_n = z S_n / cos theta_w over RADIAL_WINDOW.
@@ -210,176 +223,3 @@ def _metrics(case, i, u1, z, away, sn, st):
         "sigma_z_1d_at_levels": sz1,
     }
 
-
-def _write_forces(path, table):
-    """comparison_wall_forces.csv: each model's segment N_bar and T_bar, side by side."""
-    with open(path, "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(["state", "u1_bar", "segment", "z_bar_lo", "z_bar_hi"]
-                   + [f"N_bar_{m}" for m in MODELS] + [f"T_bar_{m}" for m in MODELS])
-        for r in table:
-            lo, hi = r["forces"]["theory"][:2]
-            for k in range(len(lo)):
-                w.writerow([r["state"], r["u1_bar"], k + 1, lo[k], hi[k]]
-                           + [r["forces"][m][2][k] for m in MODELS]
-                           + [r["forces"][m][3][k] for m in MODELS])
-
-
-def _forces_md(table):
-    """comparison.md's section on the segment wall forces."""
-    lines = ["", "## Wall forces on 10 equal segments of the height", "",
-             ("N_bar = normal force per unit thickness / (gamma z1^2) on one wall, integrated "
-              "from the wall pressure (wall_forces.csv of a run; the 2D segment 1 holds the "
-              "singular outlet corner). Per state: theory, 1D, 2D, and 2D / theory."), ""]
-    for r in table:
-        lines += [f"State {r['state']}, u1_bar = {r['u1_bar']:.4g}:", "",
-                  "| segment | z_bar | theory | 1D | 2D | 2D / theory |",
-                  "|---|---|---|---|---|---|"]
-        f = r["forces"]
-        lo, hi = f["theory"][:2]
-        for k in range(len(lo)):
-            th, d1, d2 = (f[m][2][k] for m in MODELS)
-            ratio = f"{d2 / th:.3f}" if th > 0 else "-"
-            lines.append(f"| {k + 1} | {lo[k]:.3g}-{hi[k]:.3g} | {th:.4g} | {d1:.4g} | "
-                         f"{d2:.4g} | {ratio} |")
-        total = [float(np.sum(f[m][2])) for m in MODELS]
-        lines += [(f"| total | | {total[0]:.4g} | {total[1]:.4g} | {total[2]:.4g} | "
-                   f"{total[2] / total[0]:.3f} |"), ""]
-    return lines
-
-
-def _radial_md(table):
-    """comparison.md's section on the radial stress field."""
-    a, b = RADIAL_WINDOW
-    lines = ["", "## Against the radial stress field near the outlet", ""]
-    if not table or table[0]["radial"] is None:
-        return lines + ["No radial stress field: wall_friction >= phi has no passive wall root.",
-                        ""]
-    lines += [(f"sigma_n over the radial field's z S_n / cos theta_w, over {a:g} < z_bar < "
-               f"{b:g}: median (min-max). The slice theory's fully passive state (stage 3) "
-               "is one curve for all states; the 2D plastic fraction is the mean over the "
-               "triangles in that window."), "",
-              "| state | u1_bar | 2D / radial | stage 3 / radial | 2D plastic fraction |",
-              "|---|---|---|---|---|"]
-    for r in table:
-        q = r["radial"]
-        s3 = q["stage3"]
-        s3 = f"{s3[0]:.3f} ({s3[1]:.3f}-{s3[2]:.3f})" if s3 else "-"
-        lines.append(f"| {r['state']} | {r['u1_bar']:.4g} | {q['2d'][0]:.3f} "
-                     f"({q['2d'][1]:.3f}-{q['2d'][2]:.3f}) | {s3} | "
-                     f"{q['plastic_fraction_2d']:.2f} |")
-    return lines
-
-
-def _verdict(case, table, peaks, corner):
-    """One line a zone: body, top quarter, near the outlet, and the overpressure."""
-    if not table:
-        return ["No state was reached by all three models."]
-    top = 1 + TOP_FRACTION * (case.N - 1)
-
-    def spread(region):
-        med = [r["regions"][region][1] for r in table]
-        return f"{min(med):+.1%} to {max(med):+.1%}"
-
-    lines = [(f"* **Body of the wall** ({corner:g} < z_bar <= {top:.3g}): 2D - theory a "
-              f"median {spread('body')} of the theory's maximum over the {len(table)} "
-              "states."),
-             (f"* **Top quarter** (z_bar > {top:.3g}): {spread('top')}; the 2D wall pressure "
-              "falls off towards the free surface sooner.")]
-    last = table[-1]["radial"]
-    if last is not None:
-        s3 = f", slice stage 3 / radial {last['stage3'][0]:.3f}" if last["stage3"] else ""
-        lines.append(f"* **Near the outlet** ({RADIAL_WINDOW[0]:g} < z_bar < "
-                     f"{RADIAL_WINDOW[1]:g}, last state u1_bar = {table[-1]['u1_bar']:.4g}): "
-                     f"2D / radial stress field a median {last['2d'][0]:.3f}{s3}; the 2D "
-                     f"section there is {last['plastic_fraction_2d']:.0%} plastic.")
-    lines.append(_segment_verdict(table, corner, top))
-    factors = []
-    for m in ("theory", "2d"):
-        p = peaks[m]
-        factors.append(f"{m} {max(p) / p[-1]:.3f}" if p and p[-1] > 0 else f"{m} -")
-    lines.append("* **Overpressure** (the largest segment mean wall pressure over the "
-                 "discharge / at its last increment; the theory's last is steady only if it "
-                 f"reached stage 3): {', '.join(factors)}.")
-    return lines
-
-
-def _segment_verdict(table, corner, top):
-    """The verdict's line on the segment forces of the body of the wall and the total."""
-    lo, hi = table[0]["forces"]["theory"][:2]
-    body = (lo >= corner - 1e-12) & (hi <= top + 1e-12)
-    ratios, totals = [], []
-    for r in table:
-        th, d2 = r["forces"]["theory"][2], r["forces"]["2d"][2]
-        ok = body & (th > 0)
-        ratios += list(d2[ok] / th[ok])
-        totals.append(d2.sum() / th.sum())
-    k = np.flatnonzero(body) + 1
-    where = f"segments {k[0]}-{k[-1]}, z_bar {lo[body][0]:.3g}-{hi[body][-1]:.3g}" \
-        if k.size else "no segment"
-    seg = (f"2D / theory {min(ratios):.3f} to {max(ratios):.3f} (median "
-           f"{np.median(ratios):.3f})") if ratios else "no segment lies there"
-    return ("* **Segment forces** (the 2D loads to read: they converge under mesh "
-            f"refinement, its pointwise sigma_n does not; {where}): {seg} over the "
-            f"{len(table)} states; total wall force 2D / theory {min(totals):.3f} to "
-            f"{max(totals):.3f}. The plots draw them as steps.")
-
-
-def _write_md(case, out, table, failures, corner, switches=(), verdict=()):
-    lines = [f"# Slice theory, 1D and 2D on {case.title or case.source}", "",
-             (f"theta_w = {case.theta_w:g} deg, mu = {case.wall_friction:g} deg, "
-             f"phi = {case.phi:g} deg, nu = {case.nu:g}, N = {case.N:g}. Normalised units "
-             "(sigma_bar = sigma/(gamma z1)), compression positive. 2D differences and "
-             f"peaks over z_bar > {corner:g}: the outlet corner is singular."), ""]
-    lines += ["## Verdict", "", *verdict, ""]
-    lines += [("Each model's own run, as `fem-hopper run` writes it (summary.json, "
-               "history.csv, wall_forces.csv, fields.pvd, plots), is in "
-               + ", ".join(f"`{m}/`" for m in MODELS) + "."), ""]
-    for m, why in failures.items():
-        if why:
-            lines += [(f"**The {m} run stopped early**: {why}. Only the states it reached "
-                      "are compared."), ""]
-    if switches:
-        lines += [("**The 2d run switched branch** at a bifurcation (a near-zero or "
-                   "negative eigenvalue of its tangent; `2d/summary.json` lists them under "
-                   "`branch_switches`) "
-                   "at u1_bar = "
-                   + ", ".join(f"{u:.4g}" for u in switches) + "."), ""]
-    lines += [("| state | u1_bar | 1D vs theory | 2D vs theory | 2D vs 1D | peak theory (z) "
-              "| peak 1D (z) | peak 2D (z) |"),
-              "|---|---|---|---|---|---|---|---|"]
-    for r in table:
-        pk = " | ".join(f"{r['peak'][m][0]:.4g} ({r['peak'][m][1]:.3g})" for m in MODELS)
-        lines.append(f"| {r['state']} | {r['u1_bar']:.4g} | {r['max_1d_vs_theory']:.2%} | "
-                     f"{r['max_2d_vs_theory']:.2%} | {r['max_2d_vs_1d']:.2%} | {pk} |")
-    lines += ["", "Differences: max over z of |a - b| / max |reference| (theory, or 1D).", "",
-              (f"2D against the theory in the body of the wall ({corner:g} < z_bar <= "
-               f"{1 + TOP_FRACTION * (case.N - 1):.3g}) and near the free surface (above), "
-               "as max |2D - theory| and the median of 2D - theory, over max |theory|:"), "",
-              "| state | body max | body median | top max | top median |",
-              "|---|---|---|---|---|"]
-    for r in table:
-        (bm, bd), (tm, td) = r["regions"]["body"], r["regions"]["top"]
-        lines.append(f"| {r['state']} | {bm:.1%} | {bd:+.1%} | {tm:.1%} | {td:+.1%} |")
-    lines += ["", ("Zones along the wall (2D: labelled relative to the wall, passive where "
-                   "sigma_n exceeds the in-plane mean stress; the outlet corner is always "
-                   "plastic):"), ""]
-    for r in table:
-        lines += [f"* state {r['state']}: theory: {r['zones']['theory']}",
-                  f"  2D: {r['zones']['2d']}"]
-    lines += _radial_md(table)
-    lines += _forces_md(table)
-    lines += ["",
-              "## Does the 2D stress depend on z alone?", "",
-              ("| state | z_bar | 2D width-mean sigma_zz | 1D sigma_z | 2D (max - min)/mean of "
-              "sigma_zz across the width | 2D tau_xz/sigma_zz at mid-width |"),
-              "|---|---|---|---|---|---|"]
-    for r in table:
-        for (zl, mean, spread, mid), s1 in zip(r["width"], r["sigma_z_1d_at_levels"].values()):
-            lines.append(f"| {r['state']} | {zl:.3g} | {mean:.4g} | {s1:.4g} | {spread:.2%} "
-                         f"| {mid:.3g} |")
-    lines += ["", ("On the axis the 2D shear vanishes by symmetry (a full-width run "
-                   "reproduces the half model and has tau_xz = 0 there to round-off, "
-                   "tests/test_model2d.py); the slice theory has none inside a slice.")]
-    lines.append("")
-    (out / "comparison.md").write_text("\n".join(lines))

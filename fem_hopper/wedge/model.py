@@ -110,9 +110,16 @@ def check_case(case: Case) -> list[str]:
 
 
 class WedgeFE(WedgeRegularised, WedgeWalls, WedgeBranch, WedgeStates, PlaneStrainFE):
-    """The 2D model for one Case; answers the Newton driver like the 1D model."""
+    """The 2D model for one Case; answers the Newton driver like the 1D model.
 
-    def __init__(self, case: Case, h: float | None = None, half: bool = True):
+    ``h`` and ``half`` make the generated mesh (no ``[model] mesh``); ``refine``
+    splits every triangle of the mesh, given or generated, into four that many
+    times (the wall, axis, outlet and surface keep their names), a mesh of half
+    the element size with the same grading (``fem-hopper compare --check-mesh``).
+    """
+
+    def __init__(self, case: Case, h: float | None = None, half: bool = True,
+                 refine: int = 0):
         self.case = case
         given = case.apex_stiffness is not None
         self.cohesion_scales = case.c_bar == 0
@@ -125,7 +132,11 @@ class WedgeFE(WedgeRegularised, WedgeWalls, WedgeBranch, WedgeStates, PlaneStrai
         material = MohrCoulomb(E=1.0, nu=case.nu, phi=case.phi, psi=case.psi, c=self.cohesion,
                                apex_stiffness=case.apex_stiffness if given
                                else APEX_STIFFNESS_2D_DISCHARGE)
-        super().__init__(load_mesh(case, h, half), material, case.plasticity)
+        mesh = load_mesh(case, h, half)
+        self.refinements = refine
+        for _ in range(refine):
+            mesh = mesh.refined()
+        super().__init__(mesh, material, case.plasticity)
         # the mesh is in z1 units, and so is the case's length
         self.cosserat_length = case.cosserat_length_2d
         if self.cosserat_length > 0:
@@ -291,9 +302,13 @@ class WedgeFE(WedgeRegularised, WedgeWalls, WedgeBranch, WedgeStates, PlaneStrai
         return "couple_ref" in state
 
     def summary_fields(self):
-        """Model settings for summary.json: the regularising cohesion, the
+        """Model settings for summary.json: the mesh, the regularising cohesion, the
         regularisations (:meth:`regularisation_summary`) and the linear solver."""
-        return {"cohesion_bar_used": self.cohesion,
+        return {"mesh": {"source": self.case.mesh or "generated",
+                         "refinements": self.refinements,
+                         "triangles": int(self.mesh.t.shape[1]),
+                         "vertices": int(self.mesh.p.shape[1])},
+                "cohesion_bar_used": self.cohesion,
                 "regularisation": self.regularisation_summary(),
                 "linear_solver": self.linear_solver_summary()}
 
