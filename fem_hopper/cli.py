@@ -18,7 +18,7 @@ from .case import load_case, read_toml, with_overrides
 from .errors import CaseError, TheoryInvalidError
 from .output import prepare_out_dir
 from .progress import Bar, Progress
-from .regularisation import CONTROL_FACTOR, half_value_checks
+from .regularisation import CONTROL_FACTOR, effect_line, half_value_checks, mesh_line
 from .run import check_case, model_for, planned_increments
 from .session import CHECKPOINT, load_checkpoint, run_to_folder
 from .studies.chart import load_sweep, run_chart, write_chart
@@ -116,15 +116,18 @@ def cmd_run(args):
               "micro-rotation length to halve (2D with viscosity_2d > 0 or "
               "cosserat_length_2d > 0 only)", file=sys.stderr)
         check = False
-    return _execute(args, case, model, Path(args.out), check)
+    if args.check_mesh and kind != "2d":
+        print(f"warning: --check-mesh: a {kind} run has no 2D mesh to refine", file=sys.stderr)
+    return _execute(args, case, model, Path(args.out), check, args.check_mesh and kind == "2d")
 
 
 def _resume(args):
     """fem-hopper run --resume DIR: continue the stopped run in DIR from its checkpoint."""
-    if args.case or args.out or args.model or args.mesh or args.check_regularisation:
+    if (args.case or args.out or args.model or args.mesh or args.check_regularisation
+            or args.check_mesh):
         return _err(f"--resume {args.resume} continues that run with its own case and "
-                    "settings: give no CASE, --out, --model, --mesh or "
-                    "--check-regularisation with it")
+                    "settings: give no CASE, --out, --model, --mesh, "
+                    "--check-regularisation or --check-mesh with it")
     out = Path(args.resume)
     try:
         data = load_checkpoint(out)
@@ -136,10 +139,11 @@ def _resume(args):
     if not args.quiet:
         print(f"resuming {out} at step {pos['step']} (u1_bar {pos['u1']:.6g}, load "
               f"{pos['load']:.6g})", file=sys.stderr)
-    return _execute(args, case, model_for(case), out, data["check_regularisation"], data)
+    return _execute(args, case, model_for(case), out, data["check_regularisation"],
+                    data.get("check_mesh", False), data)
 
 
-def _execute(args, case, model, out, check, resume=None):
+def _execute(args, case, model, out, check, check_mesh=False, resume=None):
     """Run (or resume) into ``out`` with progress; the closing line or the error."""
     kind = case.kind
     progress = Progress(args.quiet, planned_increments(case), case.u1_bar_max, label=kind)
@@ -153,14 +157,17 @@ def _execute(args, case, model, out, check, resume=None):
               "at its end", file=sys.stderr)
     try:
         o = run_to_folder(case, out, model, progress, check_regularisation=check,
-                          on_check=again, resume=resume)
+                          on_check=again, resume=resume, check_mesh=check_mesh)
     finally:
         progress.close()
         again.close()
     for key, what, *_ in half_value_checks(model):
         effect = o.summary.get("regularisation", {}).get(key)
         if effect and not args.quiet:
-            print(_effect_line(effect, what), file=sys.stderr)
+            print(effect_line(effect, what), file=sys.stderr)
+    refined = o.summary.get("mesh", {}).get("refined_effect")
+    if refined and not args.quiet:
+        print(mesh_line(refined, o.summary["mesh"]["triangles"]), file=sys.stderr)
     if o.status != "completed":
         more = (f"; continue it with: fem-hopper run --resume {out}"
                 if kind != "theory" else "")
@@ -170,37 +177,6 @@ def _execute(args, case, model, out, check, resume=None):
         print(f"{kind}: {len(o.writer.history)} increments in "
               f"{o.summary['elapsed_seconds']:.2f} s, results in {out}", file=sys.stderr)
     return o.code
-
-
-def _effect_line(effect, what="the viscosity"):
-    """One line on a half-value check's outcome (``what`` was halved)."""
-    if "half_run_failed" in effect:
-        return (f"--check-regularisation: the run with half {what} stopped: "
-                f"{effect['half_run_failed']}")
-    x = effect["segment_change_over_peak_wall_force"]
-    return (f"--check-regularisation: half {what} moves a wall segment force by "
-            f"{100 * x:.3g} % of the peak wall force (segment {effect['segment']}, u1_bar "
-            f"{effect['at_u1_bar']:.4g}; criterion {100 * effect['criterion']:g} %: "
-            f"{'met' if effect['below_criterion'] else 'NOT met'}), the largest segment "
-            f"force it reaches by {100 * effect['envelope_change_over_peak_wall_force']:.3g} %"
-            + _control_words(effect))
-
-
-def _control_words(effect):
-    """What the control run says of the half change: the run's own branch noise."""
-    control = effect.get("control")
-    if control is None:
-        return ""
-    if "run_failed" in control:
-        return f"; the control run stopped: {control['run_failed']}"
-    x = control["segment_change_over_peak_wall_force"]
-    words = (f"; {100 * (CONTROL_FACTOR - 1):g} % more of it moves one by {100 * x:.3g} % "
-             f"(noise ratio {effect['noise_ratio']:.2g}; a smooth effect reads about "
-             f"{2 * (CONTROL_FACTOR - 1):.2g})")
-    if effect["branch_noise_reaches_criterion"]:
-        words += (": this run's branch noise alone reaches the criterion, so the half "
-                  "change is no measure of the effect; read the envelope or the total")
-    return words
 
 
 def cmd_verify(args):
@@ -320,6 +296,10 @@ def build_parser():
                         "micro-rotation length), then with 1 %% more of it (the control: "
                         "the run's own branch noise), and write how much the wall segment "
                         "forces move into summary.json (three times the time)")
+    r.add_argument("--check-mesh", action="store_true",
+                   help="2D: run again on the mesh refined once (every triangle split in "
+                        "four, about 4-8x the time) and write how much the wall segment "
+                        "forces move into summary.json (mesh.refined_effect)")
     r.add_argument("--resume", metavar="DIR",
                    help="continue the stopped 1d/2d run in DIR from its last converged "
                         "increment (same results as an uninterrupted run)")

@@ -1,5 +1,5 @@
 """How much the 2D regularisations (the discharge viscosity, the micro-rotations'
-length) move the wall loads of one run.
+length) and the mesh move the wall loads of one run.
 
 The 2D model regularises discharge with a Duvaut-Lions viscosity (default
 ``fem_hopper.wedge.regularised.VISCOSITY_2D``). Its effect on what a run reports is
@@ -157,6 +157,21 @@ def half_viscosity_effect(case: Case, model, forces: dict,
                      "half_viscosity_2d", control)
 
 
+def refined_mesh_effect(case: Case, model, forces: dict,
+                        progress: Callable | None = None) -> dict:
+    """Run ``case`` again on ``model``'s mesh refined once (``model.refined()``: every
+    triangle split in four) and compare its wall loads as :func:`force_change` does.
+
+    Returns the refined mesh's ``triangles`` and :func:`force_change`'s fields, or
+    the reason the refined run stopped (``refined_run_failed``). The change includes
+    the run's branch noise (the control of :func:`half_viscosity_effect`).
+    """
+    fine = model.refined()
+    change, why = _second_run(fine, forces, progress)
+    out = {"triangles": int(fine.mesh.t.shape[1]), "refinements": fine.refinements}
+    return {**out, "refined_run_failed": why} if change is None else {**out, **change}
+
+
 def half_value_checks(model) -> list[tuple[str, str, str, float, Callable]]:
     """The halvings ``--check-regularisation`` runs for ``model``: (summary key, what
     is halved in words, case key, half value, effect function) of each regularisation
@@ -176,3 +191,46 @@ def half_length_effect(case: Case, model, forces: dict,
     effect of the length on the run's wall loads (the control: 1 % more length)."""
     return _half_run(model.with_cosserat_length, model.cosserat_length, forces, progress,
                      "half_cosserat_length_2d", control)
+
+
+def effect_line(effect, what="the viscosity"):
+    """One line on a half-value check's outcome (``what`` was halved)."""
+    if "half_run_failed" in effect:
+        return (f"--check-regularisation: the run with half {what} stopped: "
+                f"{effect['half_run_failed']}")
+    x = effect["segment_change_over_peak_wall_force"]
+    return (f"--check-regularisation: half {what} moves a wall segment force by "
+            f"{100 * x:.3g} % of the peak wall force (segment {effect['segment']}, u1_bar "
+            f"{effect['at_u1_bar']:.4g}; criterion {100 * effect['criterion']:g} %: "
+            f"{'met' if effect['below_criterion'] else 'NOT met'}), the largest segment "
+            f"force it reaches by {100 * effect['envelope_change_over_peak_wall_force']:.3g} %"
+            + control_words(effect))
+
+
+def mesh_line(effect, triangles):
+    """One line on the --check-mesh run's outcome."""
+    head = f"--check-mesh: on the mesh refined once ({triangles} -> {effect['triangles']} triangles)"
+    if "refined_run_failed" in effect:
+        return f"{head} the run stopped: {effect['refined_run_failed']}"
+    return (f"{head} a wall segment force moves by "
+            f"{100 * effect['segment_change_over_peak_wall_force']:.3g} % of the peak wall "
+            f"force (segment {effect['segment']}, u1_bar {effect['at_u1_bar']:.4g}), the total "
+            f"by {100 * effect['total_change_over_peak_wall_force']:.3g} %, the largest segment "
+            f"force it reaches by {100 * effect['envelope_change_over_peak_wall_force']:.3g} %")
+
+
+def control_words(effect):
+    """What the control run says of the half change: the run's own branch noise."""
+    control = effect.get("control")
+    if control is None:
+        return ""
+    if "run_failed" in control:
+        return f"; the control run stopped: {control['run_failed']}"
+    x = control["segment_change_over_peak_wall_force"]
+    words = (f"; {100 * (CONTROL_FACTOR - 1):g} % more of it moves one by {100 * x:.3g} % "
+             f"(noise ratio {effect['noise_ratio']:.2g}; a smooth effect reads about "
+             f"{2 * (CONTROL_FACTOR - 1):.2g})")
+    if effect["branch_noise_reaches_criterion"]:
+        words += (": this run's branch noise alone reaches the criterion, so the half "
+                  "change is no measure of the effect; read the envelope or the total")
+    return words

@@ -43,7 +43,7 @@ from .errors import SolverError
 from .fe_key_results import FEKeyResults
 from .output import RunWriter
 from .plots import write_plots
-from .regularisation import half_value_checks, segment_normal_forces
+from .regularisation import half_value_checks, refined_mesh_effect, segment_normal_forces
 from .run import key_results, model_for, run
 from .theory.model import state_of
 from .theory.slice_theory import SliceTheory
@@ -67,7 +67,8 @@ class Outcome:
 
 def run_to_folder(case: Case, out, model=None, on_state: Callable | None = None,
                   check_regularisation: bool = False, plots: bool = True,
-                  on_check: Callable | None = None, resume: dict | None = None) -> Outcome:
+                  on_check: Callable | None = None, resume: dict | None = None,
+                  check_mesh: bool = False) -> Outcome:
     """Run ``case`` (its ``kind``) into the existing empty folder ``out``.
 
     ``on_state(state)`` is called after each converged increment is written
@@ -76,7 +77,10 @@ def run_to_folder(case: Case, out, model=None, on_state: Callable | None = None,
     (:func:`fem_hopper.regularisation.half_viscosity_effect`; ``on_check(state)``
     sees its increments) and summary.json's ``regularisation`` gets the
     measured ``half_value_effect``; one with micro-rotations is run again with half
-    their length too (``half_length_effect``). Ctrl-C stops the run as "interrupted".
+    their length too (``half_length_effect``). With ``check_mesh`` a completed 2D
+    run is run again on its mesh refined once and summary.json's ``mesh`` gets
+    ``refined_effect`` (:func:`fem_hopper.regularisation.refined_mesh_effect`).
+    Ctrl-C stops the run as "interrupted".
 
     An FE run keeps ``CHECKPOINT`` in ``out`` after each converged increment
     and removes it when it completes; :func:`load_checkpoint` reads it, and
@@ -101,11 +105,13 @@ def run_to_folder(case: Case, out, model=None, on_state: Callable | None = None,
     status, reason, where, code, stopped_on = "completed", "", "", 0, ""
     in_filling = False
     check = check_regularisation and kind == "2d" and bool(half_value_checks(model))
+    check_mesh = check_mesh and kind == "2d"
 
     saved = [len(writer.recorded) if resume else -1]   # recorded States on disk
 
     def save(position):
         _save_checkpoint(out, {"case": case, "check_regularisation": check_regularisation,
+                               "check_mesh": check_mesh,
                                "driver": position, "writer": writer.snapshot(),
                                "switches": switches, "forces": forces,
                                "unsettled": unsettled, "viscous_walks": walks,
@@ -118,7 +124,7 @@ def run_to_folder(case: Case, out, model=None, on_state: Callable | None = None,
                 writer.add(state, recorded, cuts)
                 if fe_results is not None:
                     fe_results.add(state)
-                if check:
+                if check or check_mesh:
                     forces[round(state.u1_bar, 9)] = segment_normal_forces(case, state)
                 if math.isfinite(state.branch_eigenvalue):
                     switches.append({"u1_bar": state.u1_bar,
@@ -143,11 +149,8 @@ def run_to_folder(case: Case, out, model=None, on_state: Callable | None = None,
     if kind == "2d":
         extra.update(model.summary_fields(), branch_switches=switches, viscous_walks=walks,
                      contact=_contact_summary(writer, unsettled))
-        if check and status == "completed":
-            reg = dict(extra["regularisation"])
-            for key, _, _, _, effect in half_value_checks(model):
-                reg[key] = effect(case, model, forces, on_check, control=True)
-            extra["regularisation"] = reg
+        if status == "completed":
+            extra.update(_checks(case, model, forces, extra, check, check_mesh, on_check))
     results = key_results(case, fe_results) if status == "completed" else {}
     summary = writer.finish(status, reason, where, results, extra or None)
     if plots:
@@ -158,6 +161,21 @@ def run_to_folder(case: Case, out, model=None, on_state: Callable | None = None,
         for name in (CHECKPOINT, RECORDED):
             (out / name).unlink(missing_ok=True)
     return Outcome(status, reason, where, code, summary, writer, hint, model)
+
+
+def _checks(case, model, forces, extra, check, check_mesh, on_check):
+    """summary.json's ``regularisation`` and ``mesh`` with the checks asked for:
+    the half-value runs and their controls, the run on the refined mesh."""
+    out = {}
+    if check:
+        reg = dict(extra["regularisation"])
+        for key, _, _, _, effect in half_value_checks(model):
+            reg[key] = effect(case, model, forces, on_check, control=True)
+        out["regularisation"] = reg
+    if check_mesh:
+        out["mesh"] = dict(extra["mesh"],
+                           refined_effect=refined_mesh_effect(case, model, forces, on_check))
+    return out
 
 
 @contextlib.contextmanager

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 from conftest import cli
 
-from fem_hopper.case import case_from_dict
-from fem_hopper.regularisation import segment_normal_forces
+from fem_hopper.case import case_from_dict, load_case
+from fem_hopper.regularisation import force_change, segment_normal_forces
 from fem_hopper.run import run as run_case
 from fem_hopper.studies.compare_mesh import ERROR_PER_CHANGE, segment_changes
 from fem_hopper.wedge.model import WedgeFE
@@ -123,3 +123,37 @@ def test_compare_check_mesh_states_what_the_two_runs_wrote(wedge_file, tmp_path)
                 for x in rows)
     assert f"mesh change on {above} of {len(rows)} segment-states" in line
     assert "## The 2D mesh effect (`--check-mesh`)" in md
+
+
+def test_run_check_mesh_measures_the_refined_run(wedge_file, tmp_path):
+    """fem-hopper run --check-mesh: summary.json's mesh.refined_effect is the change
+    of the segment forces to the same case solved here on a model built with
+    ``refine=1`` (another path to the refined mesh than the run's model.refined())."""
+    out = tmp_path / "run"
+    path = wedge_file({"u1_bar_max": 1.0, "steps": 2, "record": [1.0]})
+    r = cli("run", path, "--out", out, "--check-mesh")
+    assert r.returncode == 0, r.stderr
+    mesh = json.loads((out / "summary.json").read_text())["mesh"]
+    effect = mesh["refined_effect"]
+    assert effect["triangles"] == 4 * mesh["triangles"] and effect["refinements"] == 1
+
+    case = load_case(path)
+    forces = [{round(s.u1_bar, 9): segment_normal_forces(case, s)
+               for s, _, _ in run_case(case, WedgeFE(case, refine=k))} for k in (0, 1)]
+    expected = force_change(*forces)
+    # the same solves, so the same numbers to round-off
+    for key in ("segment_change_over_peak_wall_force", "total_change_over_peak_wall_force",
+                "envelope_change_over_peak_wall_force"):
+        assert effect[key] == pytest.approx(expected[key], rel=1e-9, abs=1e-12)
+    assert effect["states_compared"] == expected["states_compared"] == len(forces[0])
+    line = next(x for x in r.stderr.splitlines() if x.startswith("--check-mesh:"))
+    assert f"({mesh['triangles']} -> {effect['triangles']} triangles)" in line
+    assert f"{100 * effect['segment_change_over_peak_wall_force']:.3g} %" in line
+
+
+def test_check_mesh_is_refused_on_resume_and_warned_for_1d(wedge_file, tmp_path):
+    r = cli("run", "--resume", tmp_path, "--check-mesh")
+    assert r.returncode == 2 and "--check-mesh" in r.stderr
+    path = wedge_file({"u1_bar_max": 1.0, "steps": 2, "record": [1.0]})
+    r = cli("run", path, "--out", tmp_path / "o", "--model", "1d", "--check-mesh", "--quiet")
+    assert r.returncode == 0 and "warning: --check-mesh: a 1d run has no 2D mesh" in r.stderr

@@ -112,14 +112,14 @@ def check_case(case: Case) -> list[str]:
 class WedgeFE(WedgeRegularised, WedgeWalls, WedgeBranch, WedgeStates, PlaneStrainFE):
     """The 2D model for one Case; answers the Newton driver like the 1D model.
 
-    ``h`` and ``half`` make the generated mesh (no ``[model] mesh``); ``refine``
-    splits every triangle of the mesh, given or generated, into four that many
-    times (the wall, axis, outlet and surface keep their names), a mesh of half
-    the element size with the same grading (``fem-hopper compare --check-mesh``).
+    ``h`` and ``half`` make the generated mesh (no ``[model] mesh``); ``mesh``, a
+    MeshTri in z1 units, replaces the case's. ``refine`` splits every triangle of
+    the mesh into four that many times (the wall, axis, outlet and surface keep
+    their names): half the element size, the same grading (``--check-mesh``).
     """
 
     def __init__(self, case: Case, h: float | None = None, half: bool = True,
-                 refine: int = 0):
+                 refine: int = 0, mesh=None):
         self.case = case
         given = case.apex_stiffness is not None
         self.cohesion_scales = case.c_bar == 0
@@ -132,8 +132,8 @@ class WedgeFE(WedgeRegularised, WedgeWalls, WedgeBranch, WedgeStates, PlaneStrai
         material = MohrCoulomb(E=1.0, nu=case.nu, phi=case.phi, psi=case.psi, c=self.cohesion,
                                apex_stiffness=case.apex_stiffness if given
                                else APEX_STIFFNESS_2D_DISCHARGE)
-        mesh = load_mesh(case, h, half)
-        self.refinements = refine
+        mesh = load_mesh(case, h, half) if mesh is None else mesh
+        self._unrefined_mesh, self.refinements = mesh, refine
         for _ in range(refine):
             mesh = mesh.refined()
         super().__init__(mesh, material, case.plasticity)
@@ -300,6 +300,10 @@ class WedgeFE(WedgeRegularised, WedgeWalls, WedgeBranch, WedgeStates, PlaneStrai
         their reference, set at load 1), so filling is the classical continuum's,
         untouched; they measure from the end of filling."""
         return "couple_ref" in state
+
+    def refined(self):
+        """A new model of the same case on this model's mesh refined once more."""
+        return WedgeFE(self.case, mesh=self._unrefined_mesh, refine=self.refinements + 1)
 
     def summary_fields(self):
         """Model settings for summary.json: the mesh, the regularising cohesion, the
