@@ -148,13 +148,16 @@ def _execute(args, case, model, out, check, check_mesh=False, resume=None):
     kind = case.kind
     progress = Progress(args.quiet, planned_increments(case), case.u1_bar_max, label=kind)
     again = Progress(args.quiet, planned_increments(case), case.u1_bar_max,
-                     label="half value")
+                     label="check run")
     if check and not args.quiet:
         runs = [f"{name} = {half:g} and {CONTROL_FACTOR * 2 * half:g} (the control: "
                 f"{100 * (CONTROL_FACTOR - 1):g} % more)"
                 for _, _, name, half, _ in half_value_checks(model)]
         print(f"--check-regularisation: the run is repeated with {', then '.join(runs)} "
               "at its end", file=sys.stderr)
+    if check_mesh and not args.quiet:
+        print("--check-mesh: the run is repeated on its mesh refined once at its end",
+              file=sys.stderr)
     try:
         o = run_to_folder(case, out, model, progress, check_regularisation=check,
                           on_check=again, resume=resume, check_mesh=check_mesh)
@@ -298,8 +301,9 @@ def build_parser():
                         "forces move into summary.json (three times the time)")
     r.add_argument("--check-mesh", action="store_true",
                    help="2D: run again on the mesh refined once (every triangle split in "
-                        "four, about 4-8x the time) and write how much the wall segment "
-                        "forces move into summary.json (mesh.refined_effect)")
+                        "four: 4-11x the time on the compare examples) and write how much "
+                        "the wall segment forces move into summary.json "
+                        "(mesh.refined_effect)")
     r.add_argument("--resume", metavar="DIR",
                    help="continue the stopped 1d/2d run in DIR from its last converged "
                         "increment (same results as an uninterrupted run)")
@@ -331,8 +335,8 @@ def build_parser():
     c2.add_argument("--quiet", action="store_true", help="no progress on stderr")
     c2.add_argument("--check-mesh", action="store_true",
                     help="run the 2D model again on its mesh refined once (every triangle "
-                         "split in four, about 4-8x the 2D time) and state how far its "
-                         "segment forces move")
+                         "split in four: 4-11x the 2D time on the examples) and state how "
+                         "far its segment forces move")
     c2.set_defaults(func=cmd_compare)
     ch = sub.add_parser("chart", help="slice-theory key results over a parameter grid")
     ch.add_argument("sweep", help="sweep file ([sweep] theta_w, wall_friction, phi, N lists)")

@@ -260,6 +260,9 @@ def test_compare_writes_the_three_models_side_by_side(wedge_file, tmp_path):
         forces = [r for r in csv.DictReader(f) if r["step"] == str(summary["last_converged"]["step"])]
     assert len(forces) == 10
     assert summary["regularisation"]["viscosity_2d_source"] == "model default"
+    # the report names what the 2D run ran with: its mesh and its regularisation
+    assert (f"The 2D run: {summary['mesh']['triangles']} triangles (generated mesh), "
+            "discharge viscosity_2d = 0.004 (model default), classical continuum") in md
 
 
 def test_compare_refuses_an_invalid_theory_case(case_file, tmp_path):

@@ -16,6 +16,7 @@ refined mesh is measured by :mod:`.compare_mesh`.
 from __future__ import annotations
 
 import csv
+import json
 from pathlib import Path
 
 import numpy as np
@@ -31,7 +32,15 @@ from ..theory.slice_theory import SliceTheory
 from ..wall_forces import segment_means, wall_forces
 from ..wedge import WedgeFE
 from . import compare_mesh
-from .compare_report import MODELS, RADIAL_WINDOW, TOP_FRACTION, verdict, write_forces, write_md
+from .compare_report import (
+    MODELS,
+    RADIAL_WINDOW,
+    TOP_FRACTION,
+    settings_2d,
+    verdict,
+    write_forces,
+    write_md,
+)
 
 GRID = 201
 
@@ -155,8 +164,9 @@ def run_compare(case: Case, out, quiet: bool = True, check_mesh: bool = False) -
     # the 2D States say where their wall values are read (above the outlet corner)
     corner = res["2d"][0][0].corner_z_bar if res["2d"][0] else float("nan")
     lines = verdict(case, table, {m: res[m][3] for m in MODELS}, corner, mesh)
+    settings = settings_2d(json.loads((out / "2d" / "summary.json").read_text()))
     write_md(case, out, table, {m: res[m][1] for m in MODELS}, corner, res["2d"][2], lines,
-             None if mesh is None else mesh[0])
+             None if mesh is None else mesh[0], settings)
     return table
 
 

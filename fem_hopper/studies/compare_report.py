@@ -154,12 +154,25 @@ def _segment_verdict(table, corner, top):
             f"{max(totals):.3f}. The plots draw them as steps.")
 
 
-def write_md(case, out, table, failures, corner, switches=(), verdict=(), mesh_rows=None):
+def settings_2d(summary: dict) -> str:
+    """What the 2D run ran with, from its summary.json: the mesh and the
+    regularisations (the loads depend on both)."""
+    mesh, reg = summary.get("mesh", {}), summary.get("regularisation", {})
+    if not mesh:
+        return ""
+    source = "generated" if mesh["source"] == "generated" else f"`{mesh['source']}`"
+    return (f" The 2D run: {mesh['triangles']} triangles ({source} mesh), discharge "
+            f"viscosity_2d = {reg.get('viscosity_2d', 0):g} ({reg.get('viscosity_2d_source')}),"
+            f" {reg.get('continuum', 'classical')} continuum (`2d/summary.json`).")
+
+
+def write_md(case, out, table, failures, corner, switches=(), verdict=(), mesh_rows=None,
+             settings=""):
     lines = [f"# Slice theory, 1D and 2D on {case.title or case.source}", "",
              (f"theta_w = {case.theta_w:g} deg, mu = {case.wall_friction:g} deg, "
              f"phi = {case.phi:g} deg, nu = {case.nu:g}, N = {case.N:g}. Normalised units "
              "(sigma_bar = sigma/(gamma z1)), compression positive. 2D differences and "
-             f"peaks over z_bar > {corner:g}: the outlet corner is singular."), ""]
+             f"peaks over z_bar > {corner:g}: the outlet corner is singular.{settings}"), ""]
     lines += ["## Verdict", "", *verdict, ""]
     lines += [("Each model's own run, as `fem-hopper run` writes it (summary.json, "
                "history.csv, wall_forces.csv, fields.pvd, plots), is in "
