@@ -367,7 +367,7 @@ def test_the_sweep_is_what_the_docs_say():
     the same viscosity (sawtooth.csv, 0.73) but not the elastic version's
     convergence (it rises from h to h/2 for l = 0.05); the totals at u1_bar 60 do
     not depend on l (within 0.3 %); halving the length moves a segment force by
-    7.3 % of the largest or more (the size effect the docs state)."""
+    8.1 % of the largest or more (the size effect the docs state)."""
     import sys
     from pathlib import Path
     root = Path(__file__).resolve().parent.parent
@@ -393,7 +393,7 @@ def test_the_sweep_is_what_the_docs_say():
             assert max(totals) - min(totals) <= 0.003 * max(totals)
     halves = [float(r["half_length_segment_change"]) for r in rows
               if r["half_length_segment_change"]]
-    assert min(halves) >= 0.072     # "7.3 %" in the table
+    assert min(halves) >= 0.080     # "8.1 %" in the table
 
 
 def test_the_grid_with_micro_rotations_is_what_the_readme_says():

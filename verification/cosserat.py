@@ -27,8 +27,9 @@ sweep. Over every state with 6 <= u1_bar <= 60:
     python verification/cosserat.py --meshes h,h/2 --cases 0,1 --out verification/cosserat.csv
     python verification/cosserat.py --table verification/cosserat.csv
 
-The shipped CSV is that command's (session 14, the bounded skew stress acting from the
-end of filling): the two 15/30/40 cases on h and h/2. The h/4 runs and the 30 deg cases
+The shipped CSV is that command's (re-run in session 16, after the held micro-rotations
+left the solve to the displacements; the bounded skew stress acting from the end of
+filling): the two 15/30/40 cases on h and h/2. The h/4 runs and the 30 deg cases
 of session 13's elastic sweep were not re-run (an h/4 run took over 30 minutes with the
 machine shared: its filling is now the classical model's).
 
