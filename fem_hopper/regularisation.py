@@ -209,7 +209,8 @@ def effect_line(effect, what="the viscosity"):
 
 def mesh_line(effect, triangles):
     """One line on the --check-mesh run's outcome."""
-    head = f"--check-mesh: on the mesh refined once ({triangles} -> {effect['triangles']} triangles)"
+    head = (f"--check-mesh: on the mesh refined once ({triangles} -> "
+            f"{effect['triangles']} triangles)")
     if "refined_run_failed" in effect:
         return f"{head} the run stopped: {effect['refined_run_failed']}"
     return (f"{head} a wall segment force moves by "

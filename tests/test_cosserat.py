@@ -444,3 +444,25 @@ def test_check_names_the_continuum(case_file):
             "discharge" in r.stdout)
     r = cli("check", _wedge_file(case_file, 0.0))
     assert "2D continuum: classical (cosserat_length_2d = 0)" in r.stdout
+
+
+def test_a_branch_switch_while_the_micro_rotations_are_held_is_the_classical_one(
+        monkeypatch):
+    """While held (filling) the reduced tangent has no omega unknowns, so the critical
+    mode must be expanded with that reduction's T: with the full T it raised a
+    dimension mismatch (grid row 30/40/40/5/0, regularised wall, l = 0.025, session
+    16's re-run). Held, the predictors' displacements are the classical model's to
+    the last bit and their micro-rotations 0. The eigenvalue bar is lifted so that
+    the (elastic) test state qualifies."""
+    from fem_hopper.wedge import branch
+    monkeypatch.setattr(branch, "BRANCH_EIGEN_FRACTION", 10.0)
+    classical, held = WedgeFE(_wedge(0.0), h=0.5), WedgeFE(_wedge(0.05), h=0.5)
+    n_u = classical.ndofs
+    w = np.random.default_rng(3).normal(size=held.ndofs) * 1e-3
+    w[n_u:] = 0.0
+    expected = classical.branch_predictors(w[:n_u], classical.initial_state(), 0.5, 0.0)
+    got = held.branch_predictors(w, held.initial_state(), 0.5, 0.0)
+    assert held.rotations_held and len(got) == len(expected) == 4
+    for (lam_h, p_h), (lam_c, p_c) in zip(got, expected):
+        assert lam_h == lam_c
+        assert np.array_equal(p_h[:n_u], p_c) and not np.any(p_h[n_u:])

@@ -42,10 +42,13 @@ class WedgeBranch:
             lam, vec = self._nearest_eigenpair(K)
         except (RuntimeError, spla.ArpackError):
             return []
+        # the reduction the eigenvector lives in: while the micro-rotations are held
+        # it has no omega unknowns (taken before _elastic_eigenvalue evaluates again)
+        T = self._linear()[2]
         if abs(lam.imag) > 1e-8 * abs(lam.real) or lam.real >= BRANCH_EIGEN_FRACTION * \
                 self._elastic_eigenvalue():
             return []
-        mode = np.real(self.T @ vec)
+        mode = np.real(T @ vec)
         mode /= np.abs(mode).max()
         out = []
         for a in self.BRANCH_AMPLITUDES:
