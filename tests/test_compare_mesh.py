@@ -146,7 +146,9 @@ def test_run_check_mesh_measures_the_refined_run(wedge_file, tmp_path):
                 "envelope_change_over_peak_wall_force"):
         assert effect[key] == pytest.approx(expected[key], rel=1e-9, abs=1e-12)
     assert effect["states_compared"] == expected["states_compared"] == len(forces[0])
-    line = next(x for x in r.stderr.splitlines() if x.startswith("--check-mesh:"))
+    assert "--check-mesh: the run is repeated on its mesh refined once at its end" in r.stderr
+    line = next(x for x in r.stderr.splitlines()
+                if x.startswith("--check-mesh: on the mesh refined once"))
     assert f"({mesh['triangles']} -> {effect['triangles']} triangles)" in line
     assert f"{100 * effect['segment_change_over_peak_wall_force']:.3g} %" in line
 
