@@ -16,7 +16,6 @@ refined mesh is measured by :mod:`.compare_mesh`.
 from __future__ import annotations
 
 import csv
-import json
 from pathlib import Path
 
 import numpy as np
@@ -71,8 +70,8 @@ def _recorded(case, kind, folder, quiet=True, model=None, label=None):
     """Run one model (``model``, else the case's) into ``folder`` (what ``fem-hopper
     run`` writes: summary.json, history.csv, wall_forces.csv, fields, plots) and
     return its recorded States (end of filling first), the failure if any, the
-    branch switches, and the largest segment mean wall pressure of every discharge
-    increment (for the overpressure factor)."""
+    branch switches, the largest segment mean wall pressure of every discharge
+    increment (for the overpressure factor) and its summary.json."""
     progress = Progress(quiet, planned_increments(case), case.u1_bar_max,
                         label=label or kind)
     folder.mkdir(parents=True, exist_ok=True)
@@ -88,7 +87,7 @@ def _recorded(case, kind, folder, quiet=True, model=None, label=None):
     if o.summary.get("last_converged_recorded"):
         out = out[:-1]   # written for the user, not one of the case's records
     why = f"{o.reason} ({o.where})" if o.status != "completed" else ""
-    return out, why, switches, peaks
+    return out, why, switches, peaks, o.summary
 
 
 def _on_grid(z, zs, values):
@@ -131,7 +130,7 @@ def run_compare(case: Case, out, quiet: bool = True, check_mesh: bool = False) -
     again on its mesh refined once (``2d_refined/``, :mod:`.compare_mesh`)."""
     out = Path(out)
     res = {m: _recorded(case, m, out / m, quiet) for m in MODELS}
-    mesh = _mesh_check(case, out, quiet, res["2d"][0]) if check_mesh else None
+    mesh = _mesh_check(case, out, quiet, res["2d"]) if check_mesh else None
     radial = radial_field(case.theta_w, case.wall_friction, case.phi)
     th = SliceTheory.from_case(case)
     passive = (lambda zz: case.wall_factor * th.top.sigma_x(zz)) if case.plasticity else None
@@ -164,21 +163,22 @@ def run_compare(case: Case, out, quiet: bool = True, check_mesh: bool = False) -
     # the 2D States say where their wall values are read (above the outlet corner)
     corner = res["2d"][0][0].corner_z_bar if res["2d"][0] else float("nan")
     lines = verdict(case, table, {m: res[m][3] for m in MODELS}, corner, mesh)
-    settings = settings_2d(json.loads((out / "2d" / "summary.json").read_text()))
+    settings = settings_2d(res["2d"][4])
     write_md(case, out, table, {m: res[m][1] for m in MODELS}, corner, res["2d"][2], lines,
              None if mesh is None else mesh[0], settings)
     return table
 
 
-def _mesh_check(case, out, quiet, coarse_states):
-    """The 2D run on its mesh refined once: (mesh_table rows, (triangles coarse,
-    fine), why the refined run stopped or "")."""
+def _mesh_check(case, out, quiet, coarse):
+    """The 2D run on its mesh refined once, against ``coarse`` (the 2D run's
+    :func:`_recorded`): (mesh_table rows, (triangles coarse, fine), why the refined
+    run stopped or "")."""
     fine = WedgeFE(with_overrides(case, kind="2d"), refine=compare_mesh.REFINE)
-    states, why, _, _ = _recorded(case, "2d", out / "2d_refined", quiet, model=fine,
-                                  label="2d refined")
-    rows = compare_mesh.mesh_table(case, coarse_states, states)
-    triangles = fine.mesh.t.shape[1]
-    return rows, (triangles // 4 ** compare_mesh.REFINE, triangles), why
+    states, why, _, _, summary = _recorded(case, "2d", out / "2d_refined", quiet,
+                                           model=fine, label="2d refined")
+    rows = compare_mesh.mesh_table(case, coarse[0], states)
+    return rows, (coarse[4]["mesh"]["triangles"], summary["mesh"]["triangles"]), why
+
 
 def _against_radial(z, sn, st2d, radial, passive):
     """Ratios to the radial field's sigma_n = z S_n / cos theta_w over RADIAL_WINDOW.
