@@ -43,6 +43,19 @@ def merged(**tables):
     return data
 
 
+SMALL_WEDGE = {"hopper": {"wall_friction": 20.0, "z2": 3.0}}
+
+
+def small_wedge(discharge=None, solver=None, **model):
+    """The tests' small 2D wedge as a Case: theta_w 30, mu 20, phi 30, psi 0, z 1-3,
+    discharged to u1_bar 1 in 2 increments unless ``discharge`` says otherwise;
+    ``model`` keys go to [model] (kind 2d), ``solver`` to [solver]."""
+    from fem_hopper.case import case_from_dict
+    return case_from_dict(merged(
+        **SMALL_WEDGE, model={"kind": "2d", **model}, solver=dict(solver or {}),
+        discharge=discharge or {"u1_bar_max": 1.0, "steps": 2, "record": [1.0]}))
+
+
 def cli(*args, cwd=None):
     return subprocess.run([sys.executable, "-m", "fem_hopper", *map(str, args)],
                           capture_output=True, text=True, cwd=cwd, check=False)
@@ -53,8 +66,7 @@ def wedge_file(case_file):
     """The small 2D wedge the CLI tests run (theta_w 30, mu 20, phi 30, N 3), with the
     given [discharge] table (and [model] keys)."""
     def make(discharge, **model):
-        return case_file(hopper={"wall_friction": 20.0, "z2": 3.0}, discharge=discharge,
-                         model={"kind": "2d", **model})
+        return case_file(**SMALL_WEDGE, discharge=discharge, model={"kind": "2d", **model})
     return make
 
 

@@ -9,21 +9,13 @@ import re
 
 import numpy as np
 import pytest
-from conftest import cli
+from conftest import cli, small_wedge
 
-from fem_hopper.case import case_from_dict, load_case
+from fem_hopper.case import load_case
 from fem_hopper.regularisation import force_change, segment_normal_forces
 from fem_hopper.run import run as run_case
 from fem_hopper.studies.compare_mesh import ERROR_PER_CHANGE, segment_changes
 from fem_hopper.wedge.model import WedgeFE
-
-
-def _case(**model):
-    return case_from_dict({
-        "hopper": {"theta_w": 30.0, "wall_friction": 20.0, "z1": 1.0, "z2": 3.0},
-        "material": {"E": 1.0, "nu": 1 / 3, "phi": 30.0, "psi": 0.0, "c": 0.0, "gamma": 1.0},
-        "discharge": {"u1_bar_max": 1.0, "steps": 2, "record": [1.0]},
-        "model": dict({"kind": "2d"}, **model)})
 
 
 def _areas(mesh):
@@ -40,7 +32,7 @@ def _longest_edge(mesh):
 
 
 def test_the_refined_mesh_is_the_same_wedge_at_half_the_element_size():
-    case = _case()
+    case = small_wedge()
     coarse, fine = WedgeFE(case, h=0.5), WedgeFE(case, h=0.5, refine=1)
     assert fine.mesh.t.shape[1] == 4 * coarse.mesh.t.shape[1]
     # the half wedge's area, tan(theta_w) (z2^2 - z1^2) / 2, exactly (straight edges)
@@ -71,7 +63,7 @@ def test_segment_forces_converge_along_the_refinements():
     observed order of 1.3; the next refinement, 1536 triangles, changes it by 0.024);
     the bar, the second change below 0.7 of the first, fails for any order below
     0.51."""
-    case = _case(plasticity=False)
+    case = small_wedge(plasticity=False)
     forces = []
     for k in range(3):
         model = WedgeFE(case, h=0.5, refine=k)

@@ -11,7 +11,7 @@ import meshio
 import numpy as np
 import pytest
 import scipy.sparse as sp
-from conftest import cli
+from conftest import cli, small_wedge
 from skfem import Basis, ElementTriP2, ElementVector, MeshTri
 
 from fem_hopper.case import case_from_dict
@@ -28,12 +28,7 @@ from fem_hopper.wedge.model import WedgeFE
 
 
 def _wedge(length, solver=(), **extra):
-    return case_from_dict({
-        "hopper": {"theta_w": 30.0, "wall_friction": 20.0, "z1": 1.0, "z2": 3.0},
-        "material": {"E": 1.0, "nu": 1 / 3, "phi": 30.0, "psi": 0.0, "c": 0.0, "gamma": 1.0},
-        "discharge": {"u1_bar_max": 1.0, "steps": 2, "record": [1.0]},
-        "model": {"kind": "2d", **extra},
-        "solver": {"cosserat_length_2d": length, **dict(solver)}})
+    return small_wedge(solver={"cosserat_length_2d": length, **dict(solver)}, **extra)
 
 
 def _discharging(fe):

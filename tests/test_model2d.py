@@ -6,7 +6,7 @@ import math
 import meshio
 import numpy as np
 import pytest
-from conftest import cli
+from conftest import cli, small_wedge
 
 from fem_hopper.case import case_from_dict, with_overrides
 from fem_hopper.regularisation import force_change, half_viscosity_effect, segment_normal_forces
@@ -17,11 +17,7 @@ from fem_hopper.wedge.model import WedgeFE, load_mesh
 
 def wedge_case(**model):
     discharge = model.pop("discharge", {"u1_bar_max": 1.0, "steps": 4, "record": [1.0]})
-    solver = model.pop("solver", {})
-    return case_from_dict({
-        "hopper": {"theta_w": 30.0, "wall_friction": 20.0, "z1": 1.0, "z2": 3.0},
-        "material": {"E": 1.0, "nu": 1 / 3, "phi": 30.0, "psi": 0.0, "c": 0.0, "gamma": 1.0},
-        "discharge": discharge, "model": dict({"kind": "2d"}, **model), "solver": solver})
+    return small_wedge(discharge, model.pop("solver", {}), **model)
 
 
 @pytest.mark.parametrize("half", [True, False])
