@@ -177,8 +177,11 @@ def _execute(args, case, model, out, check, check_mesh=False, resume=None):
         print(f"error: run {o.status} at {o.where}: {o.reason}; the {len(o.writer.history)} "
               f"finished increments are in {out}{o.hint}{more}", file=sys.stderr)
     elif not args.quiet:
-        print(f"{kind}: {len(o.writer.history)} increments in "
-              f"{o.summary['elapsed_seconds']:.2f} s, results in {out}", file=sys.stderr)
+        checks = o.summary.get("check_seconds")
+        own = o.summary["elapsed_seconds"] - (checks or 0.0)
+        beside = f" (the checks' runs: {checks:.2f} s more)" if checks is not None else ""
+        print(f"{kind}: {len(o.writer.history)} increments in {own:.2f} s{beside}, results "
+              f"in {out}", file=sys.stderr)
     return o.code
 
 

@@ -224,8 +224,7 @@ class RunWriter:
         self._hist_csv.writerow([_fmt(row[c]) for c in HISTORY_COLUMNS])
         self._hist.flush()
         self.last = state
-        if state.stage != "filling" or state.load_factor >= 1.0:
-            self.newton["increments"] += 1
+        self.newton["increments"] += 1
         self.newton["iterations"] += state.iterations
         self.newton["max_iterations"] = max(self.newton["max_iterations"], state.iterations)
         self.newton["cutbacks"] += cutbacks

@@ -32,6 +32,7 @@ import os
 import pickle
 import signal
 import threading
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -149,8 +150,11 @@ def run_to_folder(case: Case, out, model=None, on_state: Callable | None = None,
     if kind == "2d":
         extra.update(model.summary_fields(), branch_switches=switches, viscous_walks=walks,
                      contact=_contact_summary(writer, unsettled))
-        if status == "completed":
+        if status == "completed" and (check or check_mesh):
+            t0 = time.perf_counter()
             extra.update(_checks(case, model, forces, extra, check, check_mesh, on_check))
+            # elapsed_seconds holds the checks' runs too; the run's own time is the rest
+            extra["check_seconds"] = time.perf_counter() - t0
     results = key_results(case, fe_results) if status == "completed" else {}
     summary = writer.finish(status, reason, where, results, extra or None)
     if plots:

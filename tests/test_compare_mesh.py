@@ -125,8 +125,16 @@ def test_run_check_mesh_measures_the_refined_run(wedge_file, tmp_path):
     path = wedge_file({"u1_bar_max": 1.0, "steps": 2, "record": [1.0]})
     r = cli("run", path, "--out", out, "--check-mesh")
     assert r.returncode == 0, r.stderr
-    mesh = json.loads((out / "summary.json").read_text())["mesh"]
+    summary = json.loads((out / "summary.json").read_text())
+    mesh = summary["mesh"]
     effect = mesh["refined_effect"]
+    # the closing line gives the run's own time and the checks' beside it: the refined
+    # run has 4x the triangles, so it alone takes longer than the run it checks
+    own = summary["elapsed_seconds"] - summary["check_seconds"]
+    assert 0 < own < summary["check_seconds"]
+    rows = len((out / "history.csv").read_text().splitlines()) - 1
+    assert (f"2d: {rows} increments in {own:.2f} s (the checks' "
+            f"runs: {summary['check_seconds']:.2f} s more)") in r.stderr
     assert effect["triangles"] == 4 * mesh["triangles"] and effect["refinements"] == 1
 
     case = load_case(path)
@@ -151,3 +159,4 @@ def test_check_mesh_is_refused_on_resume_and_warned_for_1d(wedge_file, tmp_path)
     path = wedge_file({"u1_bar_max": 1.0, "steps": 2, "record": [1.0]})
     r = cli("run", path, "--out", tmp_path / "o", "--model", "1d", "--check-mesh", "--quiet")
     assert r.returncode == 0 and "warning: --check-mesh: a 1d run has no 2D mesh" in r.stderr
+    assert "check_seconds" not in json.loads((tmp_path / "o" / "summary.json").read_text())

@@ -37,6 +37,11 @@ def test_run_writes_the_contract(case_file, tmp_path, model):
     hist = read_csv(out / "history.csv")
     assert tuple(hist[0]) == HISTORY_COLUMNS
     assert float(hist[-1]["u1_bar"]) == 12.0
+    # the Newton statistics are those of history.csv's rows, filling included
+    newton, its = summary["newton"], [int(h["iterations"]) for h in hist]
+    assert newton["increments"] == len(hist) and newton["iterations"] == sum(its)
+    assert newton["max_iterations"] == max(its)
+    assert newton["mean_iterations"] == pytest.approx(sum(its) / len(hist), rel=1e-12)
     if model == "theory":
         # passive_fraction (the zone samples integrated along z) against the theory's
         # own interfaces: P'' on [1, xi], P' on [eta, N]. The samples include every
