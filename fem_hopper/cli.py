@@ -18,7 +18,13 @@ from .case import load_case, read_toml, with_overrides
 from .errors import CaseError, TheoryInvalidError
 from .output import prepare_out_dir
 from .progress import Bar, Progress
-from .regularisation import CONTROL_FACTOR, effect_line, half_value_checks, mesh_line
+from .regularisation import (
+    CONTROL_FACTOR,
+    STEPS_FACTOR,
+    effect_line,
+    half_value_checks,
+    mesh_line,
+)
 from .run import check_case, model_for, planned_increments
 from .session import CHECKPOINT, load_checkpoint, run_to_folder
 from .studies.chart import load_sweep, run_chart, write_chart
@@ -153,8 +159,8 @@ def _execute(args, case, model, out, check, check_mesh=False, resume=None):
         runs = [f"{name} = {half:g} and {CONTROL_FACTOR * 2 * half:g} (the control: "
                 f"{100 * (CONTROL_FACTOR - 1):g} % more)"
                 for _, _, name, half, _ in half_value_checks(model)]
-        print(f"--check-regularisation: the run is repeated with {', then '.join(runs)} "
-              "at its end", file=sys.stderr)
+        print(f"--check-regularisation: the run is repeated with {', then '.join(runs)}, "
+              f"and in {STEPS_FACTOR}x the discharge increments at its end", file=sys.stderr)
     if check_mesh and not args.quiet:
         print("--check-mesh: the run is repeated on its mesh refined once at its end",
               file=sys.stderr)
@@ -299,9 +305,10 @@ def build_parser():
     r.add_argument("--quiet", action="store_true", help="no progress on stderr")
     r.add_argument("--check-regularisation", action="store_true",
                    help="2D: run again with half the discharge viscosity (and the "
-                        "micro-rotation length), then with 1 %% more of it (the control: "
-                        "the run's own branch noise), and write how much the wall segment "
-                        "forces move into summary.json (three times the time)")
+                        "micro-rotation length), then with 1 %% more of it and in twice "
+                        "the discharge increments (the controls: the run's own branch "
+                        "noise), and write how much the wall segment forces move into "
+                        "summary.json (about five times the time)")
     r.add_argument("--check-mesh", action="store_true",
                    help="2D: run again on the mesh refined once (every triangle split in "
                         "four: 4-11x the time on the compare examples) and write how much "

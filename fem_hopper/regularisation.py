@@ -15,12 +15,15 @@ forces of one run move from state to state by up to 1-1.6 % of the peak wall
 force, and the viscosity shifts when they move, so the state-by-state change
 can exceed the change of what the run's loads reach.
 
-A run's own branch noise is measured by a control: the same case with 1 % more of
-the value (``CONTROL_FACTOR``), which no rate or size effect moves by more than
-about a fiftieth of what halving does. Where it moves a segment force as much as
-halving, the change is the choice between the answers of a non-unique plastic
-increment, not the regularisation's effect (``verification/branch_noise.py``
-measures both over the robustness grid).
+A run's own branch noise is measured by two controls: the same case with 1 % more
+of the value (``CONTROL_FACTOR``), which no rate or size effect moves by more than
+about a fiftieth of what halving does, and the same case in twice the discharge
+increments (``STEPS_FACTOR``, :func:`increments_control`), which is no change of the
+model. Where either moves a segment force as much as halving, the change is the
+choice between the answers of a non-unique plastic increment, not the
+regularisation's effect (``verification/branch_noise.py`` measures both over the
+robustness grid). A small noise ratio alone proves no rate effect: a 1 % change need
+not switch a branch that halving switches.
 
 Example
 -------
@@ -52,6 +55,12 @@ CRITERION = 0.01
 # half change (the noise ratio); branch noise moves them by as much as halving.
 # 1 % is large enough that round-off alone does not make the control a copy
 CONTROL_FACTOR = 1.01
+
+# the second control: the same value in this many times the discharge increments.
+# The pseudo-time u1 discretised finer is no change of the model; on the robustness
+# grid it moves a segment force by 1 % or more on 13 of the 14 rows whose half change
+# does, the 1 % control on 8 (verification/branch_noise.csv): the stronger probe
+STEPS_FACTOR = 2
 
 
 def segment_normal_forces(case: Case, state) -> np.ndarray:
@@ -105,10 +114,11 @@ def _second_run(other_model, forces, progress):
     return force_change(forces, other), ""
 
 
-def _half_run(copy, value, forces, progress, key, control):
+def _half_run(copy, value, forces, progress, key, control, increments=None):
     """The half run's :func:`force_change` against ``forces`` under ``key``; with
-    ``control``, the control run's beside it. ``copy(v)`` is the model with the
-    value ``v``."""
+    ``control``, the control run's beside it (and ``increments``, an
+    :func:`increments_control` result, in its noise verdict). ``copy(v)`` is the
+    model with the value ``v``."""
     half = 0.5 * value
     change, why = _second_run(copy(half), forces, progress)
     if change is None:
@@ -116,13 +126,14 @@ def _half_run(copy, value, forces, progress, key, control):
     out = {key: half, **change, "criterion": CRITERION,
            "below_criterion": change["segment_change_over_peak_wall_force"] < CRITERION}
     if control:
-        out.update(_control(copy, value, forces, progress, change))
+        out.update(_control(copy, value, forces, progress, change, increments))
     return out
 
 
-def _control(copy, value, forces, progress, half_change):
+def _control(copy, value, forces, progress, half_change, increments=None):
     """The control run's fields: its value and change, the noise ratio, and whether
-    the run's own noise reaches the criterion."""
+    the run's own noise (the control's, or that of ``increments``) reaches the
+    criterion."""
     more = CONTROL_FACTOR * value
     change, why = _second_run(copy(more), forces, progress)
     if change is None:
@@ -130,13 +141,40 @@ def _control(copy, value, forces, progress, half_change):
     keys = ("segment_change_over_peak_wall_force", "total_change_over_peak_wall_force",
             "envelope_change_over_peak_wall_force", "at_u1_bar", "segment")
     seg = change["segment_change_over_peak_wall_force"]
-    return {"control": {"value": more, **{k: change[k] for k in keys}},
-            "noise_ratio": noise_ratio(half_change["segment_change_over_peak_wall_force"], seg),
-            "branch_noise_reaches_criterion": seg >= CRITERION}
+    out = {"control": {"value": more, **{k: change[k] for k in keys}},
+           "noise_ratio": noise_ratio(half_change["segment_change_over_peak_wall_force"], seg),
+           "branch_noise_reaches_criterion": seg >= CRITERION}
+    if increments is not None:
+        finer = increments.get("segment_change_over_peak_wall_force", 0.0)
+        out["increments_control"] = increments
+        out["branch_noise_reaches_criterion"] = max(seg, finer) >= CRITERION
+    return out
+
+
+def increments_control(case: Case, model, forces: dict,
+                       progress: Callable | None = None) -> dict:
+    """Run ``case`` again with ``STEPS_FACTOR`` times its discharge increments, the
+    same settings and mesh (``model.with_discharge_steps``), and compare its wall
+    loads as :func:`force_change` does, over the states both runs reached (every
+    state of the first is one of the second's).
+
+    The finer discretisation of the pseudo-time u1 is no change of the model, so
+    whatever it moves is the run's branch noise: the choice between the answers of
+    non-unique increments. Returns ``discharge_steps`` and :func:`force_change`'s
+    fields, or ``run_failed`` (where, and why).
+    """
+    steps = STEPS_FACTOR * case.discharge_steps
+    change, why = _second_run(model.with_discharge_steps(steps), forces, progress)
+    if change is None:
+        return {"discharge_steps": steps, "run_failed": why}
+    keys = ("segment_change_over_peak_wall_force", "total_change_over_peak_wall_force",
+            "envelope_change_over_peak_wall_force", "at_u1_bar", "segment")
+    return {"discharge_steps": steps, **{k: change[k] for k in keys}}
 
 
 def half_viscosity_effect(case: Case, model, forces: dict,
-                          progress: Callable | None = None, control: bool = False) -> dict:
+                          progress: Callable | None = None, control: bool = False,
+                          increments: dict | None = None) -> dict:
     """Run ``case`` again with half of ``model.viscosity`` and compare its wall loads.
 
     The second run is ``model``'s copy with half the viscosity
@@ -151,10 +189,12 @@ def half_viscosity_effect(case: Case, model, forces: dict,
     the ratio of its segment change to the half run's, and
     ``branch_noise_reaches_criterion`` whether that 1 % change alone moves a
     segment force by the criterion or more (then the half change is no measure of
-    a rate effect).
+    a rate effect). ``increments``, an :func:`increments_control` result, joins that
+    verdict (``increments_control``): a 1 % change need not switch a branch that
+    halving does, and a small noise ratio alone does not prove a rate effect.
     """
     return _half_run(model.with_viscosity, model.viscosity, forces, progress,
-                     "half_viscosity_2d", control)
+                     "half_viscosity_2d", control, increments)
 
 
 def refined_mesh_effect(case: Case, model, forces: dict,
@@ -185,12 +225,13 @@ def half_value_checks(model) -> list[tuple[str, str, str, float, Callable]]:
 
 
 def half_length_effect(case: Case, model, forces: dict,
-                       progress: Callable | None = None, control: bool = False) -> dict:
+                       progress: Callable | None = None, control: bool = False,
+                       increments: dict | None = None) -> dict:
     """As :func:`half_viscosity_effect`, for half the micro-rotations' internal length
     (``[solver] cosserat_length_2d``, ``model.with_cosserat_length``): the size
     effect of the length on the run's wall loads (the control: 1 % more length)."""
     return _half_run(model.with_cosserat_length, model.cosserat_length, forces, progress,
-                     "half_cosserat_length_2d", control)
+                     "half_cosserat_length_2d", control, increments)
 
 
 def effect_line(effect, what="the viscosity"):
@@ -231,6 +272,12 @@ def control_words(effect):
     words = (f"; {100 * (CONTROL_FACTOR - 1):g} % more of it moves one by {100 * x:.3g} % "
              f"(noise ratio {effect['noise_ratio']:.2g}; a smooth effect reads about "
              f"{2 * (CONTROL_FACTOR - 1):.2g})")
+    finer = effect.get("increments_control")
+    if finer is not None and "run_failed" in finer:
+        words += f"; the run in {STEPS_FACTOR}x the increments stopped: {finer['run_failed']}"
+    elif finer is not None:
+        words += (f", the same in {STEPS_FACTOR}x the increments by "
+                  f"{100 * finer['segment_change_over_peak_wall_force']:.3g} %")
     if effect["branch_noise_reaches_criterion"]:
         words += (": this run's branch noise alone reaches the criterion, so the half "
                   "change is no measure of the effect; read the envelope or the total")

@@ -44,7 +44,12 @@ from .errors import SolverError
 from .fe_key_results import FEKeyResults
 from .output import RunWriter
 from .plots import write_plots
-from .regularisation import half_value_checks, refined_mesh_effect, segment_normal_forces
+from .regularisation import (
+    half_value_checks,
+    increments_control,
+    refined_mesh_effect,
+    segment_normal_forces,
+)
 from .run import key_results, model_for, run
 from .theory.model import state_of
 from .theory.slice_theory import SliceTheory
@@ -173,8 +178,10 @@ def _checks(case, model, forces, extra, check, check_mesh, on_check):
     out = {}
     if check:
         reg = dict(extra["regularisation"])
+        # one finer-increments run is the noise control of every halving
+        finer = increments_control(case, model, forces, on_check)
         for key, _, _, _, effect in half_value_checks(model):
-            reg[key] = effect(case, model, forces, on_check, control=True)
+            reg[key] = effect(case, model, forces, on_check, control=True, increments=finer)
         out["regularisation"] = reg
     if check_mesh:
         out["mesh"] = dict(extra["mesh"],

@@ -133,3 +133,19 @@ def test_summary_json_quotes_the_study():
         max(max(f(r, "minus1_segment"), f(r, "plus1_segment")) for r in rows), rel=1e-3)
     assert regularised.MEASURED_TWICE_INCREMENTS_EFFECT == pytest.approx(
         max(f(r, "steps2_segment") for r in rows), rel=1e-3)
+
+
+def test_the_second_control_is_the_stronger_probe_as_the_docs_say():
+    """--check-regularisation's twice-the-increments control exists because, over the
+    study's rows above the bar, it reaches the bar more often than the 1 % control
+    (regularisation.STEPS_FACTOR's comment and docs/models.md say how often)."""
+    def f(r, k):
+        return float(r[k])
+
+    fail = [r for r in _rows() if f(r, "half_segment") >= 0.01]
+    plus = sum(f(r, "plus1_segment") >= 0.01 for r in fail)
+    steps = sum(f(r, "steps2_segment") >= 0.01 for r in fail)
+    assert steps > plus
+    flat = " ".join((ROOT / "docs" / "models.md").read_text().split())
+    assert (f"Of the {len(fail)} rows of the table above whose half change reaches the bar, "
+            f"the 1 % more control reaches it on {plus}, twice the increments on {steps}.") in flat

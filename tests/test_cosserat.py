@@ -336,7 +336,8 @@ def test_check_regularisation_halves_the_length_too(case_file, tmp_path):
                      solver={"cosserat_length_2d": 0.2, "viscosity_2d": 0.0})
     r = cli("run", case, "--out", out, "--check-regularisation")
     assert r.returncode == 0, r.stderr
-    assert "cosserat_length_2d = 0.1 and 0.202 (the control: 1 % more) at its end" in r.stderr
+    assert ("cosserat_length_2d = 0.1 and 0.202 (the control: 1 % more), and in 2x the "
+            "discharge increments at its end") in r.stderr
     assert "half the micro-rotation length moves a wall segment force by" in r.stderr
     reg = json.loads((out / "summary.json").read_text())["regularisation"]
     assert "half_value_effect" not in reg
@@ -348,6 +349,8 @@ def test_check_regularisation_halves_the_length_too(case_file, tmp_path):
     assert effect["noise_ratio"] == (effect["control"]["segment_change_over_peak_wall_force"]
                                      / effect["segment_change_over_peak_wall_force"])
     assert f"noise ratio {effect['noise_ratio']:.2g}" in r.stderr
+    # the finer-increments control is the classical-length run's, in 4 increments
+    assert effect["increments_control"]["discharge_steps"] == 4
     fe = WedgeFE(_wedge(0.2), h=0.6)
     half = fe.with_cosserat_length(0.1)
     fresh = WedgeFE(_wedge(0.1), h=0.6)

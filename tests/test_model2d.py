@@ -9,7 +9,12 @@ import pytest
 from conftest import cli, small_wedge
 
 from fem_hopper.case import case_from_dict, with_overrides
-from fem_hopper.regularisation import force_change, half_viscosity_effect, segment_normal_forces
+from fem_hopper.regularisation import (
+    force_change,
+    half_viscosity_effect,
+    increments_control,
+    segment_normal_forces,
+)
 from fem_hopper.run import run as run_case
 from fem_hopper.wedge.mesh import wedge_mesh, write_mesh
 from fem_hopper.wedge.model import WedgeFE, load_mesh
@@ -772,3 +777,39 @@ def test_the_half_viscosity_check_runs_on_the_first_runs_mesh():
     seg = control["segment_change_over_peak_wall_force"]
     assert 0 < seg and effect["noise_ratio"] == seg / effect[keys[0]]
     assert effect["branch_noise_reaches_criterion"] == (seg >= 0.01)
+    # the second control: the same case in twice the discharge increments, solved
+    # independently on the same mesh; every state of the first run is one of its own
+    finer = increments_control(case, model, first)
+    c = with_overrides(case, discharge_steps=8)
+    expected = force_change(first, forces(c, WedgeFE(c, h=0.4)))
+    assert finer["discharge_steps"] == 8
+    for key in keys:
+        assert finer[key] == pytest.approx(expected[key], rel=1e-9, abs=1e-12)
+    assert 0 < finer[keys[0]]
+    joined = half_viscosity_effect(case, model, first, control=True, increments=finer)
+    assert joined["increments_control"] == finer
+    assert joined["branch_noise_reaches_criterion"] == (max(seg, finer[keys[0]]) >= 0.01)
+
+
+def test_the_finer_increments_alone_can_say_the_half_change_is_noise(monkeypatch):
+    """The noise verdict takes the larger of the two controls: a 1 % control that
+    moves nothing does not hide finer increments that move a segment by the
+    criterion (untuned case 4 of verification/untuned_2d.py: noise ratio 0.012, yet
+    twice the increments move a segment by 3.1 %)."""
+    from fem_hopper import regularisation as reg
+
+    change = {"segment_change_over_peak_wall_force": 0.02,
+              "total_change_over_peak_wall_force": 0.001,
+              "envelope_change_over_peak_wall_force": 0.005, "at_u1_bar": 3.0, "segment": 2,
+              "states_compared": 5}
+    small = dict(change, segment_change_over_peak_wall_force=2e-4)
+    monkeypatch.setattr(reg, "_second_run",
+                        lambda model, forces, progress: (small if model > 0.004 else change, ""))
+    for finer, noisy in ((0.012, True), (0.005, False)):
+        effect = reg._half_run(lambda v: v, 0.004, {}, None, "half", True,
+                               dict(small, segment_change_over_peak_wall_force=finer))
+        assert effect["noise_ratio"] == pytest.approx(0.01)
+        assert effect["branch_noise_reaches_criterion"] is noisy
+        line = reg.effect_line(effect)
+        assert f"the same in 2x the increments by {100 * finer:.3g} %" in line
+        assert ("branch noise alone reaches the criterion" in line) is noisy

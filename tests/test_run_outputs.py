@@ -216,6 +216,13 @@ def test_check_regularisation_reports_the_half_viscosity_run(wedge_file, tmp_pat
     x = effect["control"]["segment_change_over_peak_wall_force"]
     assert f"1 % more of it moves one by {100 * x:.3g} %" in line
     assert f"noise ratio {effect['noise_ratio']:.2g}" in line
+    # and the same run in twice the discharge increments, the second control
+    finer = effect["increments_control"]
+    assert finer["discharge_steps"] == 8
+    assert (f"the same in 2x the increments by "
+            f"{100 * finer['segment_change_over_peak_wall_force']:.3g} %") in line
+    assert effect["branch_noise_reaches_criterion"] == (
+        max(x, finer["segment_change_over_peak_wall_force"]) >= 0.01)
     # a segment's largest force cannot move by more than the largest state-by-state change
     assert (effect["envelope_change_over_peak_wall_force"]
             <= effect["segment_change_over_peak_wall_force"] + 1e-15)

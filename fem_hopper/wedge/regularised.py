@@ -150,6 +150,11 @@ class WedgeRegularised:
         other.set_micro_rotation_length(length)
         return other
 
+    def with_discharge_steps(self, steps):
+        """A copy whose case discharges in ``steps`` increments, on the same mesh with
+        the same settings, for the branch-noise control of the half-value checks."""
+        return self._second_run(discharge_steps=steps)
+
     def _second_run(self, **case_changes):
         """A shallow copy with a changed case and empty linear-solver caches (a
         factorisation belongs to one run's tangents)."""

@@ -1,0 +1,204 @@
+"""Does the 2D wedge run to the end by default on cases nobody tuned it on?
+
+The robustness grid (``grid_2d.py``) has two levels per factor, normalised units
+(E = gamma = z1 = 1), c = 0, no surcharge and u1_bar to 60 in 60 increments; the
+driver's fixes of sessions 7-16 were made on its rows. This script draws cases
+from a seeded generator over wide ranges instead, in SI units, and runs each as a
+user would: ``[model] kind = "2d"`` and the wall law, no ``[solver]`` keys.
+
+* theta_w 10-35 deg; phi 25-45 deg; psi 0 in one case of three (isochoric flow, where
+  the grid's hard rows are), else 0 to min(15, phi - 20) deg; N = z2/z1 3-16;
+* the wall: two thirds full (mu 8 deg to phi - 3), one third regularised at mu = phi;
+* E 2-50 MPa (log-uniform), nu 0.2-0.4, gamma 13-20 kN/m^3, z1 0.2-2 m;
+* c = 0 in three cases of four, else up to 0.05 gamma z1 (the 2D model has a free
+  surface: no surcharge);
+* half of the cases leave ``[discharge]`` to the schema's defaults (u1_bar to 300 in
+  200 increments) and ``[filling]`` too (5 steps); the others draw u1_bar_max 20-80,
+  0.5-1.5 increments per unit of it, and 2-8 filling steps;
+* three cases of four on the default mesh, the others on a finer generated one
+  (``fem-hopper mesh --h``: the default size over 1.5-3).
+
+For each case: whether it completed, how far it got, increments, cut-backs, Newton
+iterations, seconds, the lowest wall pressure over gamma z1 (the wall never pulls:
+>= -1e-3, the regularising cohesion) and, with ``--half``, issue 15's measure: the
+run with half the discharge viscosity and its control with 1 % more
+(``fem_hopper.regularisation.half_viscosity_effect``), their largest segment change
+over the peak wall force and the noise ratio, for each case whose first run took at
+most ``--half-within`` seconds (600; ``half_note`` says where they were not run).
+
+    python verification/untuned_2d.py --cases 24 --seed 17 --half --jobs 2 \\
+        --out verification/untuned_2d.csv     # about 1.5 h on this machine
+    python verification/untuned_2d.py --table verification/untuned_2d.csv
+
+Compression positive; wall forces normalised by gamma z1^2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import sys
+from concurrent.futures import ProcessPoolExecutor, as_completed
+
+import grid_2d
+import numpy as np
+
+from fem_hopper.case import case_from_dict
+from fem_hopper.regularisation import half_viscosity_effect
+from fem_hopper.run import check_case
+
+COLUMNS = ("case", "theta_w", "mu", "wall_law", "phi", "psi", "N", "E", "nu", "gamma", "z1",
+           "c", "u1_bar_max", "discharge_steps", "filling_steps", "h",
+           "triangles", "completed", "u1_bar_reached", "increments", "cutbacks", "iterations",
+           "seconds", "sigma_n_min_bar", "stopped", "half_segment_over_peak_wall_force",
+           "half_total_over_peak_wall_force", "control_segment_over_peak_wall_force",
+           "noise_ratio", "half_note")
+DEFAULT_SIZE_PER_HEIGHT = 1 / 24   # the model's default element size, (z2 - z1)/24
+
+
+def draw(rng, index):
+    """One case's dict, and the element size (None: the default mesh)."""
+    phi = rng.uniform(25.0, 45.0)
+    full = rng.random() < 2 / 3
+    mu = rng.uniform(8.0, phi - 3.0) if full else phi
+    z1, gamma = rng.uniform(0.2, 2.0), rng.uniform(13e3, 20e3)
+    n = rng.uniform(3.0, 16.0)
+    d = {"title": f"untuned {index}",
+         "hopper": {"theta_w": rng.uniform(10.0, 35.0), "wall_friction": mu, "z1": z1,
+                    "z2": n * z1},
+         "material": {"E": math.exp(rng.uniform(math.log(2e6), math.log(5e7))),
+                      "nu": rng.uniform(0.2, 0.4), "phi": phi,
+                      "psi": (0.0 if rng.random() < 1 / 3
+                              else rng.uniform(0.0, min(15.0, phi - 20.0))),
+                      "c": 0.0 if rng.random() < 0.75 else rng.uniform(0, 0.05) * gamma * z1,
+                      "gamma": gamma},
+         "model": {"kind": "2d", "wall_law": "full" if full else "regularised"}}
+    if rng.random() < 0.5:
+        u1_max = rng.uniform(20.0, 80.0)
+        d["discharge"] = {"u1_bar_max": u1_max,
+                          "steps": max(1, round(u1_max * rng.uniform(0.5, 1.5))),
+                          "record": [u1_max / 2, u1_max]}
+        d["filling"] = {"steps": int(rng.integers(2, 9))}
+    else:
+        d["discharge"] = {"record": [10.0, 100.0, 300.0]}
+    finer = rng.random() < 0.25
+    # [m], as fem-hopper mesh --h takes it
+    h = (n - 1) * z1 * DEFAULT_SIZE_PER_HEIGHT / rng.uniform(1.5, 3.0) if finer else None
+    return d, h
+
+
+def one_case(job):
+    """Run one drawn case; returns its CSV row as a dict."""
+    index, d, h, half_within = job
+    case = case_from_dict(d)
+    check_case(case)
+    print(f"case {index}: started", file=sys.stderr, flush=True)
+    model, states, seconds, stopped = grid_2d.run_case(case, h)
+    last = states[-1][0] if states else None
+    out = {"case": index, "theta_w": case.theta_w, "mu": case.wall_friction,
+           "wall_law": case.wall_law, "phi": case.phi, "psi": case.psi,
+           "N": case.z2 / case.z1, "E": case.E, "nu": case.nu, "gamma": case.gamma,
+           "z1": case.z1, "c": case.c,
+           "u1_bar_max": case.u1_bar_max, "discharge_steps": case.discharge_steps,
+           "filling_steps": case.filling_steps, "h": "" if h is None else h,
+           "triangles": model.mesh.t.shape[1], "completed": not stopped,
+           "u1_bar_reached": last.u1_bar if last else 0.0, "increments": len(states),
+           "cutbacks": sum(c for _, c in states),
+           "iterations": sum(s.iterations for s, _ in states), "seconds": round(seconds, 2),
+           "sigma_n_min_bar": min((float(np.nanmin(s.sigma_n_bar)) for s, _ in states),
+                                  default=float("nan")),
+           "stopped": stopped}
+    if half_within is not None and not stopped and seconds > half_within:
+        out["half_note"] = f"not run: the run took {seconds:.0f} s > {half_within:g} s"
+    elif half_within is not None and not stopped:
+        change = half_viscosity_effect(case, model, grid_2d.segments(case, states),
+                                       control=True)
+        if "half_run_failed" in change:
+            out["stopped"] = "the half-viscosity run: " + change["half_run_failed"]
+        else:
+            out["half_segment_over_peak_wall_force"] = \
+                f"{change['segment_change_over_peak_wall_force']:.3e}"
+            out["half_total_over_peak_wall_force"] = \
+                f"{change['total_change_over_peak_wall_force']:.3e}"
+            control = change["control"]
+            if "run_failed" in control:
+                out["stopped"] = "the control run: " + control["run_failed"]
+            else:
+                out["control_segment_over_peak_wall_force"] = \
+                    f"{control['segment_change_over_peak_wall_force']:.3e}"
+                out["noise_ratio"] = f"{change['noise_ratio']:.3g}"
+    return out
+
+
+def jobs(cases, seed, half_within=None):
+    """The drawn cases as jobs; ``half_within`` (seconds, None: no half runs) bounds
+    the first run's time for which the half-viscosity run and its control follow."""
+    rng = np.random.default_rng(seed)
+    return [(i, *draw(rng, i), half_within) for i in range(cases)]
+
+
+def summary_table(rows):
+    """The README's lines: what completed, and the half-viscosity measure."""
+    def num(r, k):
+        return float(r[k]) if r.get(k) not in ("", None, "nan") else float("nan")
+
+    done = [r for r in rows if r["completed"] == "True"]
+    half = [num(r, "half_segment_over_peak_wall_force") for r in rows
+            if r.get("half_segment_over_peak_wall_force")]
+    noisy = [r for r in rows if r.get("control_segment_over_peak_wall_force")
+             and num(r, "control_segment_over_peak_wall_force") >= 0.01]
+    tri = [int(r["triangles"]) for r in rows]
+    header = ("| cases | completed | triangles | increments (max) | cut-backs (max) | "
+              "seconds (max) | min sigma_n_bar | half viscosity: segment / peak wall force "
+              "(max) | rows within 1 % | rows whose 1 % control alone moves a segment 1 % |")
+    lines = [header, "|---|---|---|---|---|---|---|---|---|---|",
+             f"| {len(rows)} | {len(done)} | {min(tri)}-{max(tri)} | "
+             f"{max(int(r['increments']) for r in rows)} | "
+             f"{max(int(r['cutbacks']) for r in rows)} | "
+             f"{max(num(r, 'seconds') for r in rows):.0f} | "
+             f"{min(num(r, 'sigma_n_min_bar') for r in rows):.1e} | "
+             + (f"{100 * max(half):.2f} % | {sum(x < 0.01 for x in half)} of {len(half)} | "
+                f"{len(noisy)} |" if half else "- | - | - |")]
+    return "\n".join(lines)
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--out", help="CSV file to write")
+    p.add_argument("--table", metavar="CSV", help="print the README's table of a CSV")
+    p.add_argument("--cases", type=int, default=24)
+    p.add_argument("--seed", type=int, default=17)
+    p.add_argument("--half", action="store_true",
+                   help="also run with half the viscosity and with 1 %% more (the control)")
+    p.add_argument("--half-within", type=float, default=600.0, metavar="SECONDS",
+                   help=("with --half, only after a first run of at most this many seconds "
+                         "(default 600: the half run and the control take about as long)"))
+    p.add_argument("--jobs", type=int, default=1)
+    a = p.parse_args(argv)
+    if a.table:
+        print(summary_table(grid_2d.read_rows(a.table)))
+        return
+    if not a.out:
+        p.error("--out CSV is needed to run the cases")
+    done = []
+    with open(a.out, "w", newline="") as f, ProcessPoolExecutor(a.jobs) as pool:
+        w = csv.DictWriter(f, COLUMNS)
+        w.writeheader()
+        # each row as it ends, so a stopped study keeps the finished cases
+        futures = [pool.submit(one_case, j)
+                   for j in jobs(a.cases, a.seed, a.half_within if a.half else None)]
+        for future in as_completed(futures):
+            out = future.result()
+            done.append(out)
+            w.writerow(out)
+            f.flush()
+            print(" ".join(f"{k}={out.get(k, '')}" for k in COLUMNS), flush=True)
+    with open(a.out, "w", newline="") as f:    # in the order of the draws
+        w = csv.DictWriter(f, COLUMNS)
+        w.writeheader()
+        w.writerows(sorted(done, key=lambda r: r["case"]))
+
+
+if __name__ == "__main__":
+    main()
