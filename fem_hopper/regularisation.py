@@ -155,8 +155,9 @@ def increments_control(case: Case, model, forces: dict,
                        progress: Callable | None = None) -> dict:
     """Run ``case`` again with ``STEPS_FACTOR`` times its discharge increments, the
     same settings and mesh (``model.with_discharge_steps``), and compare its wall
-    loads as :func:`force_change` does, over the states both runs reached (every
-    state of the first is one of the second's).
+    loads as :func:`force_change` does, over the states both runs reached (the
+    first run's planned increments end on the second's; a cut-back's intermediate
+    states need not).
 
     The finer discretisation of the pseudo-time u1 is no change of the model, so
     whatever it moves is the run's branch noise: the choice between the answers of

@@ -778,7 +778,7 @@ def test_the_half_viscosity_check_runs_on_the_first_runs_mesh():
     assert 0 < seg and effect["noise_ratio"] == seg / effect[keys[0]]
     assert effect["branch_noise_reaches_criterion"] == (seg >= 0.01)
     # the second control: the same case in twice the discharge increments, solved
-    # independently on the same mesh; every state of the first run is one of its own
+    # independently on the same mesh; the first run's increments end on its own
     finer = increments_control(case, model, first)
     c = with_overrides(case, discharge_steps=8)
     expected = force_change(first, forces(c, WedgeFE(c, h=0.4)))
