@@ -60,3 +60,26 @@ def test_the_readme_table_is_the_shipped_csv():
     rows = grid_2d.read_rows(UNTUNED_CSV)
     assert len(rows) == 24
     assert untuned_2d.summary_table(rows) in (ROOT / "README.md").read_text()
+
+
+def test_what_the_readme_says_of_the_sample_is_what_it_measured():
+    rows = grid_2d.read_rows(UNTUNED_CSV)
+
+    def f(r, k):
+        return float(r[k])
+
+    half = [r for r in rows if r["half_segment_over_peak_wall_force"]]
+    over = [r for r in half if f(r, "half_segment_over_peak_wall_force") >= 0.01]
+    noisy = sum(f(r, "control_segment_over_peak_wall_force") >= 0.01 for r in over)
+    flat = " ".join((ROOT / "README.md").read_text().split())
+    done = sum(r["completed"] == "True" for r in rows)
+    assert f"**All {done} fill and discharge to their end by default**" in flat
+    assert done == len(rows)
+    assert (f"on {len(over)} of the {len(half)} cases it was run on** (case 0 skipped: "
+            f"`--half-within`, 600 s), up to "
+            f"{100 * max(f(r, 'half_segment_over_peak_wall_force') for r in half):.2f} %, and "
+            f"the total by up to "
+            f"{100 * max(f(r, 'half_total_over_peak_wall_force') for r in half):.2f} %") in flat
+    assert f"On {noisy} of the {len(over)} the 1 % control alone" in flat
+    assert [r["case"] for r in rows if not r["half_segment_over_peak_wall_force"]] == ["0"]
+    assert min(f(r, "sigma_n_min_bar") for r in rows) >= -1e-3   # the wall never pulls
