@@ -62,6 +62,10 @@ CONTROL_FACTOR = 1.01
 # does, the 1 % control on 8 (verification/branch_noise.csv): the stronger probe
 STEPS_FACTOR = 2
 
+# the fields of force_change that summary.json keeps of each control run
+CONTROL_FIELDS = ("segment_change_over_peak_wall_force", "total_change_over_peak_wall_force",
+                  "envelope_change_over_peak_wall_force", "at_u1_bar", "segment")
+
 
 def segment_normal_forces(case: Case, state) -> np.ndarray:
     """N_bar of the 10 wall segments of one State (compression positive)."""
@@ -138,10 +142,8 @@ def _control(copy, value, forces, progress, half_change, increments=None):
     change, why = _second_run(copy(more), forces, progress)
     if change is None:
         return {"control": {"value": more, "run_failed": why}}
-    keys = ("segment_change_over_peak_wall_force", "total_change_over_peak_wall_force",
-            "envelope_change_over_peak_wall_force", "at_u1_bar", "segment")
     seg = change["segment_change_over_peak_wall_force"]
-    out = {"control": {"value": more, **{k: change[k] for k in keys}},
+    out = {"control": {"value": more, **{k: change[k] for k in CONTROL_FIELDS}},
            "noise_ratio": noise_ratio(half_change["segment_change_over_peak_wall_force"], seg),
            "branch_noise_reaches_criterion": seg >= CRITERION}
     if increments is not None:
@@ -168,9 +170,7 @@ def increments_control(case: Case, model, forces: dict,
     change, why = _second_run(model.with_discharge_steps(steps), forces, progress)
     if change is None:
         return {"discharge_steps": steps, "run_failed": why}
-    keys = ("segment_change_over_peak_wall_force", "total_change_over_peak_wall_force",
-            "envelope_change_over_peak_wall_force", "at_u1_bar", "segment")
-    return {"discharge_steps": steps, **{k: change[k] for k in keys}}
+    return {"discharge_steps": steps, **{k: change[k] for k in CONTROL_FIELDS}}
 
 
 def half_viscosity_effect(case: Case, model, forces: dict,

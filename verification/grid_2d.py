@@ -154,6 +154,21 @@ def mesh_size(n, mesh):
     return (n - 1) / 24 / {"h/2": 2, "h/4": 4, "h/8": 8}[mesh]
 
 
+def run_columns(model, states, seconds, stopped):
+    """The columns of one :func:`run_case` run that every robustness study writes:
+    triangles, completed, u1_bar reached, increments, cut-backs, Newton iterations,
+    seconds, the lowest wall pressure of any state (the wall never pulls: >= -1e-3)
+    and why it stopped."""
+    last = states[-1][0] if states else None
+    return {"triangles": model.mesh.t.shape[1], "completed": not stopped,
+            "u1_bar_reached": last.u1_bar if last else 0.0, "increments": len(states),
+            "cutbacks": sum(c for _, c in states),
+            "iterations": sum(s.iterations for s, _ in states), "seconds": round(seconds, 2),
+            "sigma_n_min_bar": min((float(np.nanmin(s.sigma_n_bar)) for s, _ in states),
+                                   default=float("nan")),
+            "stopped": stopped}
+
+
 def one_row(job):
     """Run one grid row; returns its CSV row as a dict."""
     row, mesh, folder, half, solver = job
@@ -169,21 +184,13 @@ def one_row(job):
     case = case_from_dict(d)
     check_case(case)
     model, states, seconds, stopped = run_case(case, h)
-    last = states[-1][0] if states else None
     out = {"mesh": mesh, "theta_w": row["theta_w"], "mu": case.wall_friction,
            "wall_law": case.wall_law, "phi": row["phi"], "N": row["N"], "psi": row["psi"],
-           "triangles": model.mesh.t.shape[1], "completed": not stopped,
-           "u1_bar_reached": last.u1_bar if last else 0.0, "increments": len(states),
-           "cutbacks": sum(c for _, c in states),
-           "iterations": sum(s.iterations for s, _ in states), "seconds": round(seconds, 2),
-           "stopped": stopped,
+           **run_columns(model, states, seconds, stopped),
            # increments that kept a contact set their re-solve did not settle
            "unsettled_increments": sum(not s.contact_settled for s, _ in states),
            # auto takes pardiso on the larger meshes where the fast extra is installed
-           "linear_solver": model.linear_solver_summary()["used"],
-           # the lowest wall pressure of any state (the wall never pulls: >= -1e-3)
-           "sigma_n_min_bar": min((float(np.nanmin(s.sigma_n_bar)) for s, _ in states),
-                                  default=float("nan"))}
+           "linear_solver": model.linear_solver_summary()["used"]}
     if half and not stopped and hasattr(model, "viscosity"):
         change = half_viscosity_effect(case, model, segments(case, states))
         if "half_run_failed" in change:

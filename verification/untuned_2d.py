@@ -95,20 +95,13 @@ def one_case(job):
     check_case(case)
     print(f"case {index}: started", file=sys.stderr, flush=True)
     model, states, seconds, stopped = grid_2d.run_case(case, h)
-    last = states[-1][0] if states else None
     out = {"case": index, "theta_w": case.theta_w, "mu": case.wall_friction,
            "wall_law": case.wall_law, "phi": case.phi, "psi": case.psi,
            "N": case.z2 / case.z1, "E": case.E, "nu": case.nu, "gamma": case.gamma,
            "z1": case.z1, "c": case.c,
            "u1_bar_max": case.u1_bar_max, "discharge_steps": case.discharge_steps,
            "filling_steps": case.filling_steps, "h": "" if h is None else h,
-           "triangles": model.mesh.t.shape[1], "completed": not stopped,
-           "u1_bar_reached": last.u1_bar if last else 0.0, "increments": len(states),
-           "cutbacks": sum(c for _, c in states),
-           "iterations": sum(s.iterations for s, _ in states), "seconds": round(seconds, 2),
-           "sigma_n_min_bar": min((float(np.nanmin(s.sigma_n_bar)) for s, _ in states),
-                                  default=float("nan")),
-           "stopped": stopped}
+           **grid_2d.run_columns(model, states, seconds, stopped)}
     if half_within is not None and not stopped and seconds > half_within:
         out["half_note"] = f"not run: the run took {seconds:.0f} s > {half_within:g} s"
     elif half_within is not None and not stopped:

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import csv
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -66,12 +67,19 @@ def check_compare(case: Case) -> None:
                         f"is not < [material] phi = {case.phi:g} deg (the 2D model needs it)")
 
 
-def _recorded(case, kind, folder, quiet=True, model=None, label=None):
+class Recorded(NamedTuple):
+    """One model's run in a comparison."""
+    states: list       # its recorded States, end of filling first
+    why: str           # why it stopped, "" when it completed
+    switches: list     # u1_bar of its branch switches (2D)
+    peaks: list        # each discharge increment's largest segment mean wall pressure
+    summary: dict      # its summary.json
+
+
+def _recorded(case, kind, folder, quiet=True, model=None, label=None) -> Recorded:
     """Run one model (``model``, else the case's) into ``folder`` (what ``fem-hopper
-    run`` writes: summary.json, history.csv, wall_forces.csv, fields, plots) and
-    return its recorded States (end of filling first), the failure if any, the
-    branch switches, the largest segment mean wall pressure of every discharge
-    increment (for the overpressure factor) and its summary.json."""
+    run`` writes: summary.json, history.csv, wall_forces.csv, fields, plots); the
+    peaks are for the overpressure factor."""
     progress = Progress(quiet, planned_increments(case), case.u1_bar_max,
                         label=label or kind)
     folder.mkdir(parents=True, exist_ok=True)
@@ -87,7 +95,7 @@ def _recorded(case, kind, folder, quiet=True, model=None, label=None):
     if o.summary.get("last_converged_recorded"):
         out = out[:-1]   # written for the user, not one of the case's records
     why = f"{o.reason} ({o.where})" if o.status != "completed" else ""
-    return out, why, switches, peaks, o.summary
+    return Recorded(out, why, switches, peaks, o.summary)
 
 
 def _on_grid(z, zs, values):
@@ -134,10 +142,10 @@ def run_compare(case: Case, out, quiet: bool = True, check_mesh: bool = False) -
     radial = radial_field(case.theta_w, case.wall_friction, case.phi)
     th = SliceTheory.from_case(case)
     passive = (lambda zz: case.wall_factor * th.top.sigma_x(zz)) if case.plasticity else None
-    n = min(len(res[m][0]) for m in MODELS)
+    n = min(len(res[m].states) for m in MODELS)
     rows, table = [], []
     for i in range(n):
-        st = {m: res[m][0][i] for m in MODELS}
+        st = {m: res[m].states[i] for m in MODELS}
         # the grid spans what every model covers (the 1D FE's values are at its
         # quadrature points, inside [1, N]): no extrapolation
         z = np.linspace(max(st[m].z_bar[0] for m in MODELS),
@@ -161,10 +169,10 @@ def run_compare(case: Case, out, quiet: bool = True, check_mesh: bool = False) -
         w.writerows(rows)
     write_forces(out / "comparison_wall_forces.csv", table)
     # the 2D States say where their wall values are read (above the outlet corner)
-    corner = res["2d"][0][0].corner_z_bar if res["2d"][0] else float("nan")
-    lines = verdict(case, table, {m: res[m][3] for m in MODELS}, corner, mesh)
-    settings = settings_2d(res["2d"][4])
-    write_md(case, out, table, {m: res[m][1] for m in MODELS}, corner, res["2d"][2], lines,
+    corner = res["2d"].states[0].corner_z_bar if res["2d"].states else float("nan")
+    lines = verdict(case, table, {m: res[m].peaks for m in MODELS}, corner, mesh)
+    settings = settings_2d(res["2d"].summary)
+    write_md(case, out, table, {m: res[m].why for m in MODELS}, corner, res["2d"].switches, lines,
              None if mesh is None else mesh[0], settings)
     return table
 
@@ -174,10 +182,11 @@ def _mesh_check(case, out, quiet, coarse):
     :func:`_recorded`): (mesh_table rows, (triangles coarse, fine), why the refined
     run stopped or "")."""
     fine = WedgeFE(with_overrides(case, kind="2d"), refine=compare_mesh.REFINE)
-    states, why, _, _, summary = _recorded(case, "2d", out / "2d_refined", quiet,
-                                           model=fine, label="2d refined")
-    rows = compare_mesh.mesh_table(case, coarse[0], states)
-    return rows, (coarse[4]["mesh"]["triangles"], summary["mesh"]["triangles"]), why
+    refined = _recorded(case, "2d", out / "2d_refined", quiet, model=fine,
+                        label="2d refined")
+    rows = compare_mesh.mesh_table(case, coarse.states, refined.states)
+    return rows, (coarse.summary["mesh"]["triangles"],
+                  refined.summary["mesh"]["triangles"]), refined.why
 
 
 def _against_radial(z, sn, st2d, radial, passive):
