@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 
 from fem_hopper.case import load_case
-from fem_hopper.increments import loading_programme, run_increments
 from fem_hopper.model1d import SliceFE
+from fem_hopper.solver import Settings, loading_programme, run_increments
 from fem_hopper.theory.slice_theory import SliceTheory
 
 CASE = Path(__file__).resolve().parent.parent / "examples" / "seed.toml"
@@ -27,8 +27,7 @@ def bench_fe(case, repeats=3):
         model = SliceFE(case)
         targets = loading_programme(case)
         t0 = time.perf_counter()
-        run = list(run_increments(model, targets, case.tolerance, case.max_iterations,
-                                  case.max_cutbacks))
+        run = list(run_increments(model, targets, Settings.of(case)))
         best = min(best, time.perf_counter() - t0)
         states = run
     return best, states

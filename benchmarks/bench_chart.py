@@ -1,11 +1,11 @@
 """Speed of ``fem-hopper chart`` on a 10,000-point theory sweep (not a test).
 
 The grid: 25 theta_w in [10, 40] deg x 20 mu in [10, 38] deg x 10 phi in
-[25, 45] deg x N in {5, 15}. Runs the CLI end to end (sweep, chart.csv and the
+[25, 45] deg x N in {5, 15} (``--points`` sets the first three counts). Runs the CLI end to end (sweep, chart.csv and the
 five heat maps) with the given number of local workers and prints the wall time,
 the rows and how many of them are valid.
 
-    python benchmarks/bench_chart.py [--workers 2]
+    python benchmarks/bench_chart.py [--workers 2] [--points 25,20,10]
 """
 
 import argparse
@@ -19,23 +19,26 @@ from pathlib import Path
 import numpy as np
 
 
-def sweep_text():
+def sweep_text(points=(25, 20, 10)):
     def axis(lo, hi, n):
         return ", ".join(f"{x:.6g}" for x in np.linspace(lo, hi, n))
+    nt, nm, nphi = points
     return ("[sweep]\n"
-            f"theta_w = [{axis(10, 40, 25)}]\n"
-            f"wall_friction = [{axis(10, 38, 20)}]\n"
-            f"phi = [{axis(25, 45, 10)}]\n"
+            f"theta_w = [{axis(10, 40, nt)}]\n"
+            f"wall_friction = [{axis(10, 38, nm)}]\n"
+            f"phi = [{axis(25, 45, nphi)}]\n"
             "N = [5.0, 15.0]\n")
 
 
-def main():
+def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--workers", type=int, default=2)
-    args = ap.parse_args()
+    ap.add_argument("--points", default="25,20,10",
+                    help="points on the theta_w, mu and phi axes")
+    args = ap.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
         sweep = Path(tmp) / "sweep10k.toml"
-        sweep.write_text(sweep_text())
+        sweep.write_text(sweep_text(tuple(int(x) for x in args.points.split(","))))
         out = Path(tmp) / "chart"
         t0 = time.perf_counter()
         subprocess.run([sys.executable, "-m", "fem_hopper.cli", "chart", str(sweep),

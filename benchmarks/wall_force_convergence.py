@@ -1,20 +1,15 @@
 """Do the 2D segment wall forces converge under mesh refinement? (a study, not a test)
 
 theta_w = 30, mu = 20, phi = 30 deg, N = 5, half meshes of about 2k, 8k and 30k P2
-triangles (benchmarks/bench_2d.py's sizes), psi = 15 deg by default (with psi = 0
-the 30k filling diverged in its first increment until session 11's relaxation at the
-load, which takes it through in 4 steps; session 12 ran the psi = 0 study to 30k,
-docs/models.md),
-with the model's default
-settings (``--eta`` sets ``[solver] viscosity_2d``; 0 is rate independent;
-``--cosserat L`` sets ``[solver] cosserat_length_2d``, the micro-rotations'
-internal length). States: the end of filling and
-u1_bar = 1, 2, 4. For each state: the largest change of a segment's N_bar between
-successive meshes relative to the largest N_bar, and the observed order from the
-three meshes. Writes the forces to ``--out`` (JSON) as it goes.
+triangles (benchmarks/bench_2d.py's sizes), psi = 15 deg by default, with the
+model's default settings (``--eta`` sets ``[solver] viscosity_2d``; 0 is rate
+independent). States: the end of filling and u1_bar = 1, 2, 4. For each state:
+the largest change of a segment's N_bar between successive meshes relative to the
+largest N_bar, and the observed order from the three meshes. Writes the forces to
+``--out`` (JSON) as it goes.
 
     python benchmarks/wall_force_convergence.py [--sizes 2000,8000,30000] [--psi 15]
-        [--eta 0] [--cosserat 0.025] [--out F]
+        [--eta 0] [--out F]
 """
 
 import argparse
@@ -27,16 +22,14 @@ import time
 import numpy as np
 
 from fem_hopper.case import case_from_dict
+from fem_hopper.post.wall_forces import wall_forces
 from fem_hopper.run import model_for, run
-from fem_hopper.wall_forces import wall_forces
 
 RECORD = [1.0, 2.0, 4.0]
 
 
-def case_for(eta, psi, length=0.0):
+def case_for(eta, psi):
     solver = {} if eta is None else {"viscosity_2d": eta}
-    if length:
-        solver["cosserat_length_2d"] = length
     return case_from_dict({
         "hopper": {"theta_w": 30.0, "wall_friction": 20.0, "z1": 1.0, "z2": 5.0},
         "material": {"E": 1.0, "nu": 1 / 3, "phi": 30.0, "psi": psi, "c": 0.0, "gamma": 1.0},
@@ -50,8 +43,8 @@ def h_for(triangles, case):
     return math.sqrt(2 * width * (case.z2 - case.z1) / triangles)
 
 
-def forces(triangles, eta, psi, length=0.0):
-    case = case_for(eta, psi, length)
+def forces(triangles, eta, psi):
+    case = case_for(eta, psi)
     fe = model_for(case, h=h_for(triangles, case))
     t0, out = time.perf_counter(), {}
     for s, recorded, _ in run(case, fe):
@@ -62,19 +55,17 @@ def forces(triangles, eta, psi, length=0.0):
     return len(fe.mesh.t.T), out, time.perf_counter() - t0
 
 
-def main():
+def main(argv=None):
     p = argparse.ArgumentParser()
     p.add_argument("--sizes", default="2000,8000,30000")
     p.add_argument("--eta", type=float, default=None,
                    help="[solver] viscosity_2d (default: none given, the model's 0.004)")
     p.add_argument("--psi", type=float, default=15.0)
-    p.add_argument("--cosserat", type=float, default=0.0,
-                   help="[solver] cosserat_length_2d (default 0: the classical continuum)")
     p.add_argument("--out", default="wall_force_convergence.json")
-    args = p.parse_args()
+    args = p.parse_args(argv)
     runs = []
     for n in (int(x) for x in args.sizes.split(",")):
-        tri, f, secs = forces(n, args.eta, args.psi, args.cosserat)
+        tri, f, secs = forces(n, args.eta, args.psi)
         runs.append({"triangles": tri, "seconds": secs, "N_bar": f})
         with open(args.out, "w") as fh:
             json.dump(runs, fh, indent=1)

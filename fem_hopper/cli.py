@@ -4,6 +4,10 @@ Bad input is one line on stderr, ``error: ...``, exit status 2, no traceback,
 and nothing already written is touched. A run that fails or is interrupted
 part way keeps every finished increment and says in ``summary.json`` where and
 why it stopped (exit 1, or 130 on Ctrl-C).
+
+Each command imports its own modules when it runs (the one place in the package,
+with its lazy exports, where imports wait): the models load scikit-fem, SciPy and
+matplotlib, which ``--help`` and ``check`` do not need, so both start at once.
 """
 
 from __future__ import annotations
@@ -16,23 +20,6 @@ from pathlib import Path
 
 from .case import load_case, read_toml, with_overrides
 from .errors import CaseError, TheoryInvalidError
-from .output import prepare_out_dir
-from .progress import Bar, Progress
-from .regularisation import (
-    CONTROL_FACTOR,
-    STEPS_FACTOR,
-    effect_line,
-    half_value_checks,
-    mesh_line,
-)
-from .run import check_case, model_for, planned_increments
-from .session import CHECKPOINT, load_checkpoint, run_to_folder
-from .studies.chart import load_sweep, run_chart, write_chart
-from .studies.compare import check_compare, run_compare
-from .theory.derived import derived
-from .verify.rows import load_thresholds
-from .verify.suite import CHECKS, VERIFICATION_DIR, run_suite
-from .wedge.mesh import wedge_mesh_for_case, write_mesh
 
 
 def _err(msg, code=2):
@@ -41,6 +28,9 @@ def _err(msg, code=2):
 
 
 def cmd_check(args):
+    from .admission import check_case
+    from .theory.derived import derived
+
     case = load_case(args.case)
     d = derived(case)
     print(f"case: {args.case}  ({case.title})")
@@ -75,21 +65,23 @@ def cmd_check(args):
           f"(plane flow needs wall_friction < {fp['limit_wall_friction']:.4g} deg)")
     for kind in ("theory", "1d", "2d"):
         print(f"  --model {kind}: {_will_run(with_overrides(case, kind=kind))}")
-    length = case.cosserat_length_2d
-    print("  2D continuum: " + (f"Cosserat, micro-rotation length l = {length:g} z1 = "
-                               f"{length * case.z1:g} m, in discharge (loads depend on l)"
-                               if length > 0
-                               else "classical (cosserat_length_2d = 0)"))
     for warning in check_case(case):
         print(f"warning: {warning}", file=sys.stderr)
     return 0
 
 
 def _will_run(case):
-    """'runs' (with its warnings) or 'refused: why' for the case under case.kind."""
+    """'runs' (with its warnings) or 'refused: why' for the case under case.kind; a
+    2D case's own mesh file is read (a generated mesh cannot fail)."""
+    from .admission import check_case
     try:
         warnings = check_case(case)
-        model_for(case)
+        if case.kind == "2d" and case.mesh:
+            from .wedge.mesh import load_mesh
+            try:
+                load_mesh(case)
+            except ValueError as exc:
+                raise CaseError(f"{case.source}: {exc}") from None
     except (CaseError, TheoryInvalidError) as exc:
         return "refused: " + str(exc).split(": ", 1)[-1]
     extra = [w for w in warnings if "outside mass flow" not in w]
@@ -97,6 +89,10 @@ def _will_run(case):
 
 
 def cmd_run(args):
+    from .checks import checks_viscosity
+    from .output.writer import prepare_out_dir
+    from .run import check_case, model_for
+
     if args.resume:
         return _resume(args)
     if not args.case or not args.out:
@@ -117,10 +113,9 @@ def cmd_run(args):
     if problem:
         return _err(problem)
     check = args.check_regularisation
-    if check and not (kind == "2d" and half_value_checks(model)):
-        print("warning: --check-regularisation: this run has no discharge viscosity or "
-              "micro-rotation length to halve (2D with viscosity_2d > 0 or "
-              "cosserat_length_2d > 0 only)", file=sys.stderr)
+    if check and not (kind == "2d" and checks_viscosity(model)):
+        print("warning: --check-regularisation: this run has no discharge viscosity to "
+              "halve (2D with viscosity_2d > 0 only)", file=sys.stderr)
         check = False
     if args.check_mesh and kind != "2d":
         print(f"warning: --check-mesh: a {kind} run has no 2D mesh to refine", file=sys.stderr)
@@ -129,6 +124,9 @@ def cmd_run(args):
 
 def _resume(args):
     """fem-hopper run --resume DIR: continue the stopped run in DIR from its checkpoint."""
+    from .run import model_for
+    from .session import CHECKPOINT, load_checkpoint
+
     if (args.case or args.out or args.model or args.mesh or args.check_regularisation
             or args.check_mesh):
         return _err(f"--resume {args.resume} continues that run with its own case and "
@@ -143,24 +141,29 @@ def _resume(args):
     case = data["case"]
     pos = data["driver"]
     if not args.quiet:
-        print(f"resuming {out} at step {pos['step']} (u1_bar {pos['u1']:.6g}, load "
-              f"{pos['load']:.6g})", file=sys.stderr)
+        print(f"resuming {out} at step {pos.increments} (u1_bar {pos.u1:.6g}, load "
+              f"{pos.load:.6g})", file=sys.stderr)
     return _execute(args, case, model_for(case), out, data["check_regularisation"],
                     data.get("check_mesh", False), data)
 
 
 def _execute(args, case, model, out, check, check_mesh=False, resume=None):
     """Run (or resume) into ``out`` with progress; the closing line or the error."""
+    from .checks import CONTROL_FACTOR, STEPS_FACTOR, effect_line, mesh_line
+    from .output.progress import Progress
+    from .run import planned_increments
+    from .session import run_to_folder
+
     kind = case.kind
     progress = Progress(args.quiet, planned_increments(case), case.u1_bar_max, label=kind)
     again = Progress(args.quiet, planned_increments(case), case.u1_bar_max,
                      label="check run")
     if check and not args.quiet:
-        runs = [f"{name} = {half:g} and {CONTROL_FACTOR * 2 * half:g} (the control: "
-                f"{100 * (CONTROL_FACTOR - 1):g} % more)"
-                for _, _, name, half, _ in half_value_checks(model)]
-        print(f"--check-regularisation: the run is repeated with {', then '.join(runs)}, "
-              f"and in {STEPS_FACTOR}x the discharge increments at its end", file=sys.stderr)
+        eta = model.regularisation.viscosity
+        print(f"--check-regularisation: the run is repeated with viscosity_2d = {eta / 2:g} "
+              f"and {CONTROL_FACTOR * eta:g} (the control: {100 * (CONTROL_FACTOR - 1):g} % "
+              f"more), and in {STEPS_FACTOR}x the discharge increments at its end",
+              file=sys.stderr)
     if check_mesh and not args.quiet:
         print("--check-mesh: the run is repeated on its mesh refined once at its end",
               file=sys.stderr)
@@ -170,10 +173,9 @@ def _execute(args, case, model, out, check, check_mesh=False, resume=None):
     finally:
         progress.close()
         again.close()
-    for key, what, *_ in half_value_checks(model):
-        effect = o.summary.get("regularisation", {}).get(key)
-        if effect and not args.quiet:
-            print(effect_line(effect, what), file=sys.stderr)
+    effect = o.summary.get("regularisation", {}).get("half_value_effect")
+    if effect and not args.quiet:
+        print(effect_line(effect), file=sys.stderr)
     refined = o.summary.get("mesh", {}).get("refined_effect")
     if refined and not args.quiet:
         print(mesh_line(refined, o.summary["mesh"]["triangles"]), file=sys.stderr)
@@ -192,6 +194,10 @@ def _execute(args, case, model, out, check, check_mesh=False, resume=None):
 
 
 def cmd_verify(args):
+    from .output.writer import prepare_out_dir
+    from .verify.rows import load_thresholds
+    from .verify.suite import CHECKS, VERIFICATION_DIR, run_suite
+
     vdir = Path(args.verification_dir) if args.verification_dir else VERIFICATION_DIR
     if not (vdir / "thresholds.toml").is_file():
         return _err(f"--verification-dir {vdir} has no thresholds.toml (expected a folder "
@@ -219,6 +225,8 @@ def cmd_verify(args):
 
 
 def cmd_mesh(args):
+    from .wedge.mesh import wedge_mesh_for_case, write_mesh
+
     # the case's own [model] mesh may be the file this makes: it need not exist
     case = load_case(args.case, mesh_file=False)
     if args.h is not None and not args.h > 0:
@@ -244,6 +252,9 @@ def cmd_mesh(args):
 
 
 def cmd_compare(args):
+    from .output.writer import prepare_out_dir
+    from .studies.compare import check_compare, run_compare
+
     case = load_case(args.case)
     check_compare(case)
     problem = prepare_out_dir(args.out, args.force, own=("comparison.csv", "comparison.md",
@@ -262,6 +273,10 @@ def cmd_compare(args):
 
 
 def cmd_chart(args):
+    from .output.progress import Bar
+    from .output.writer import prepare_out_dir
+    from .studies.chart import load_sweep, run_chart, write_chart
+
     grid, nu, model = load_sweep(args.sweep)
     if args.workers < 1:
         return _err(f"--workers {args.workers} is not >= 1")
@@ -304,11 +319,10 @@ def build_parser():
     r.add_argument("--force", action="store_true", help="overwrite a non-empty --out")
     r.add_argument("--quiet", action="store_true", help="no progress on stderr")
     r.add_argument("--check-regularisation", action="store_true",
-                   help="2D: run again with half the discharge viscosity (and the "
-                        "micro-rotation length), then with 1 %% more of it and in twice "
-                        "the discharge increments (the controls: the run's own branch "
-                        "noise), and write how much the wall segment forces move into "
-                        "summary.json (about five times the time)")
+                   help="2D: run again with half the discharge viscosity, then with 1 %% "
+                        "more of it and in twice the discharge increments (the controls: "
+                        "the run's own branch noise), and write how much the wall segment "
+                        "forces move into summary.json (about five times the time)")
     r.add_argument("--check-mesh", action="store_true",
                    help="2D: run again on the mesh refined once (every triangle split in "
                         "four: 4-11x the time on the compare examples) and write how much "

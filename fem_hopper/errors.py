@@ -15,7 +15,7 @@ class TheoryInvalidError(ValueError):
 
 
 class SolverError(RuntimeError):
-    """Newton failed after every allowed cut-back.
+    """A step failed at the smallest step size and every recovery failed too.
 
     Attributes
     ----------
@@ -35,16 +35,3 @@ class SolverError(RuntimeError):
         self.kind = kind
         self.filling = filling
 
-
-class DivergedError(RuntimeError):
-    """One Newton solve failed (the driver then cuts the increment back).
-
-    Raised by :meth:`fem_hopper.increments.Newton.solve`; a model's own
-    preliminary solves (the 2D start detour) catch it too. ``mechanism`` is true
-    when equilibrium was reached but the displacement correction would not
-    settle (a kinematically free mode).
-    """
-
-    def __init__(self, message, mechanism=False):
-        super().__init__(message)
-        self.mechanism = mechanism

@@ -2,9 +2,10 @@
 
 Every caller (the command line, ``compare``, the FE chart, the verification)
 goes through here: :func:`check_case` says whether the case's model will run
-(warnings, or the refusal as an exception), :func:`model_for` builds the FE
-model for ``case.kind``, and :func:`run` yields its converged States with the
-case's own solver settings. Normalised units, compression positive.
+(warnings, or the refusal as an exception; :mod:`fem_hopper.admission`),
+:func:`model_for` builds the FE model for ``case.kind``, and :func:`run` yields
+its converged States with the case's own solver settings. Normalised units,
+compression positive.
 
 Example
 -------
@@ -23,54 +24,22 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 
+from .admission import check_case
 from .case import Case
-from .errors import CaseError, TheoryInvalidError
-from .fe_key_results import FEKeyResults
-from .increments import loading_programme, run_increments
+from .errors import CaseError
 from .model1d import SliceFE
+from .post.key_results import FEKeyResults
+from .solver.driver import Settings, run_increments
+from .solver.steps import loading_programme
 from .state import State
-from .theory.derived import flow_warning
 from .theory.model import key_results as theory_key_results
 from .theory.model import recorded_steps, run_theory
 from .theory.slice_theory import SliceTheory
-from .wedge import model as wedge
+from .wedge.model import WedgeFE
 
-FEModel = SliceFE | wedge.WedgeFE
+__all__ = ["check_case", "key_results", "model_for", "planned_increments", "run"]
 
-
-def check_case(case: Case) -> list[str]:
-    """Warnings for ``case`` under its model ``case.kind``; raises when it refuses.
-
-    Every kind warns when the case is outside mass flow
-    (:func:`fem_hopper.theory.derived.flow_warning`): the models then describe a
-    flow that will not happen.
-
-    Raises
-    ------
-    CaseError
-        A surcharge (every model has a free surface), or a case the 2D model
-        refuses (:func:`fem_hopper.wedge.model.check_case`).
-    TheoryInvalidError
-        The slice theory's assumptions fail (kind "theory").
-    """
-    if case.surcharge != 0:
-        raise CaseError(f"{case.source}: [hopper] surcharge = {case.surcharge:g} Pa: the "
-                        f"{case.kind} model has a free surface (surcharge 0); only the EN "
-                        "1991-4 curves use a surcharge so far")
-    warnings = [w for w in (flow_warning(case),) if w]
-    if case.wall_friction > case.phi and case.kind != "2d":
-        warnings.append(
-            f"wall_friction = {case.wall_friction:g} deg > phi = {case.phi:g} deg: a wall "
-            "rougher than the material makes the material shear on itself next to the "
-            "wall (the friction there is phi, not mu); the slice theory and the 1D model "
-            "still put mu at the wall")
-    if case.kind == "theory":
-        ok, why = case.theory_validity()
-        if not ok:
-            raise TheoryInvalidError(f"{case.source}: slice theory invalid: {why}")
-    elif case.kind == "2d":
-        warnings += wedge.check_case(case)
-    return warnings
+FEModel = SliceFE | WedgeFE
 
 
 def model_for(case: Case, **options) -> FEModel | None:
@@ -84,7 +53,7 @@ def model_for(case: Case, **options) -> FEModel | None:
     if case.kind == "1d":
         return SliceFE(case, **options)
     try:
-        return wedge.WedgeFE(case, **options)
+        return WedgeFE(case, **options)
     except ValueError as exc:
         raise CaseError(f"{case.source}: {exc}") from None
 
@@ -98,7 +67,7 @@ def run(case: Case, model: FEModel | None = None, predictor: str = "secant",
     theory failure comes before anything is written. An FE run uses ``model``
     (default :func:`model_for`) and the case's ``[solver]`` settings;
     ``predictor``, ``resume`` and ``checkpoint`` as in
-    :func:`fem_hopper.increments.run_increments` (the theory has no checkpoints:
+    :func:`fem_hopper.solver.driver.run_increments` (the theory has no checkpoints:
     it takes a second).
     """
     if case.kind == "theory":
@@ -108,9 +77,8 @@ def run(case: Case, model: FEModel | None = None, predictor: str = "secant",
         recorded = recorded_steps(case)
         return ((s, s.step in recorded, 0) for s in run_theory(case))
     model = model_for(case) if model is None else model
-    return run_increments(model, loading_programme(case), case.tolerance,
-                          case.max_iterations, case.max_cutbacks, predictor, resume,
-                          checkpoint)
+    return run_increments(model, loading_programme(case), Settings.of(case, predictor),
+                          resume, checkpoint)
 
 
 def planned_increments(case: Case) -> int:

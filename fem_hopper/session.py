@@ -1,7 +1,7 @@
 """One run of one case written into one folder: what ``fem-hopper run`` does.
 
 :func:`run_to_folder` runs the case's model, streams every converged increment
-into the folder's files (:class:`fem_hopper.output.RunWriter`: history.csv,
+into the folder's files (:class:`fem_hopper.output.writer.RunWriter`: history.csv,
 wall_forces.csv, profiles.csv, ``fields/*.vtu``, fields.pvd), writes summary.json
 and the PNG plots, and on a failure or Ctrl-C keeps what it finished and writes
 the last converged state too. ``fem-hopper run`` and ``fem-hopper compare``
@@ -39,17 +39,19 @@ from pathlib import Path
 
 import numpy as np
 
-from .case import Case
-from .errors import SolverError
-from .fe_key_results import FEKeyResults
-from .output import RunWriter
-from .plots import write_plots
-from .regularisation import (
-    half_value_checks,
+from .case import SCHEMA, Case
+from .checks import (
+    checks_viscosity,
+    half_viscosity_effect,
     increments_control,
     refined_mesh_effect,
+    regularisation_summary,
     segment_normal_forces,
 )
+from .errors import SolverError
+from .output.plots import write_plots
+from .output.writer import RunWriter
+from .post.key_results import FEKeyResults
 from .run import key_results, model_for, run
 from .theory.model import state_of
 from .theory.slice_theory import SliceTheory
@@ -79,13 +81,12 @@ def run_to_folder(case: Case, out, model=None, on_state: Callable | None = None,
 
     ``on_state(state)`` is called after each converged increment is written
     (progress). With ``check_regularisation`` a completed 2D run with a discharge
-    viscosity is run again with half of it
-    (:func:`fem_hopper.regularisation.half_viscosity_effect`; ``on_check(state)``
-    sees its increments) and summary.json's ``regularisation`` gets the
-    measured ``half_value_effect``; one with micro-rotations is run again with half
-    their length too (``half_length_effect``). With ``check_mesh`` a completed 2D
-    run is run again on its mesh refined once and summary.json's ``mesh`` gets
-    ``refined_effect`` (:func:`fem_hopper.regularisation.refined_mesh_effect`).
+    viscosity is run again with half of it and with its two noise controls
+    (:func:`fem_hopper.checks.half_viscosity_effect`; ``on_check(state)`` sees
+    their increments) and summary.json's ``regularisation`` gets the measured
+    ``half_value_effect``. With ``check_mesh`` a completed 2D run is run again on
+    its mesh refined once and summary.json's ``mesh`` gets ``refined_effect``
+    (:func:`fem_hopper.checks.refined_mesh_effect`).
     Ctrl-C stops the run as "interrupted".
 
     An FE run keeps ``CHECKPOINT`` in ``out`` after each converged increment
@@ -106,11 +107,11 @@ def run_to_folder(case: Case, out, model=None, on_state: Callable | None = None,
     # switches: increments reached by a branch switch past a bifurcation (2D);
     # forces: u1_bar -> segment N_bar, for the regularisation check
     unsettled = list(resume.get("unsettled", [])) if resume else []
-    # increments reached by the driver's viscosity walk (its last resort)
+    # increments reached by the solver's viscosity homotopy after the cut-backs
     walks = list(resume.get("viscous_walks", [])) if resume else []
     status, reason, where, code, stopped_on = "completed", "", "", 0, ""
     in_filling = False
-    check = check_regularisation and kind == "2d" and bool(half_value_checks(model))
+    check = check_regularisation and kind == "2d" and checks_viscosity(model)
     check_mesh = check_mesh and kind == "2d"
 
     saved = [len(writer.recorded) if resume else -1]   # recorded States on disk
@@ -138,8 +139,10 @@ def run_to_folder(case: Case, out, model=None, on_state: Callable | None = None,
                 if not state.contact_settled:
                     unsettled.append(state.u1_bar)
                 if state.viscous_walk:
+                    # the homotopy ends on the model's own rate-independent solve:
+                    # its answer's viscous ratio is 0
                     walks.append({"load": state.load_factor, "u1_bar": state.u1_bar,
-                                  "viscous_ratio": state.walk_viscous_ratio,
+                                  "viscous_ratio": 0.0,
                                   "relaxation_steps": state.relaxation_steps})
                 if on_state is not None:
                     on_state(state)
@@ -153,7 +156,7 @@ def run_to_folder(case: Case, out, model=None, on_state: Callable | None = None,
     if status != "completed" and writer.record_last():
         extra["last_converged_recorded"] = True
     if kind == "2d":
-        extra.update(model.summary_fields(), branch_switches=switches, viscous_walks=walks,
+        extra.update(model_summary(model), branch_switches=switches, viscous_walks=walks,
                      contact=_contact_summary(writer, unsettled))
         if status == "completed" and (check or check_mesh):
             t0 = time.perf_counter()
@@ -165,7 +168,7 @@ def run_to_folder(case: Case, out, model=None, on_state: Callable | None = None,
     if plots:
         write_plots(out, case, kind, writer.recorded, writer.history,
                     _theory_reference(case, writer) if status == "completed" else None)
-    hint = model.failure_hint(in_filling) if status == "failed" and model is not None else ""
+    hint = failure_hint(case, in_filling) if status == "failed" else ""
     if status == "completed":
         for name in (CHECKPOINT, RECORDED):
             (out / name).unlink(missing_ok=True)
@@ -178,10 +181,9 @@ def _checks(case, model, forces, extra, check, check_mesh, on_check):
     out = {}
     if check:
         reg = dict(extra["regularisation"])
-        # one finer-increments run is the noise control of every halving
         finer = increments_control(case, model, forces, on_check)
-        for key, _, _, _, effect in half_value_checks(model):
-            reg[key] = effect(case, model, forces, on_check, control=True, increments=finer)
+        reg["half_value_effect"] = half_viscosity_effect(case, model, forces, on_check,
+                                                         control=True, increments=finer)
         out["regularisation"] = reg
     if check_mesh:
         out["mesh"] = dict(extra["mesh"],
@@ -250,14 +252,47 @@ def load_checkpoint(out) -> dict:
     return data
 
 
+def model_summary(model) -> dict:
+    """summary.json's fields of a 2D model: its mesh, the regularising cohesion it
+    used, its regularisation and its linear solver."""
+    case, solver = model.case, model.solver
+    linear = {"asked": case.linear_solver, "used": solver.name}
+    if solver.name == "pardiso":
+        linear.update(threads=case.solver_threads, analyses=solver.analyses,
+                      superlu_fallbacks=solver.fallbacks)
+    return {"mesh": {"source": case.mesh or "generated", "refinements": model.refinements,
+                     "triangles": int(model.mesh.t.shape[1]),
+                     "vertices": int(model.mesh.p.shape[1])},
+            "cohesion_bar_used": model.regularisation.base.c,
+            "regularisation": regularisation_summary(model),
+            "linear_solver": linear}
+
+
+def failure_hint(case, filling: bool) -> str:
+    """Advice appended to a failed run's message (``filling``: it stopped in
+    filling), or "": the solver limits the case lowers below their defaults, and
+    for a rate-independent 2D discharge with psi = 0 why it may stop."""
+    lowered = [f"{key} to {getattr(case, key)} (default {SCHEMA['solver'][key][1]})"
+               for key in ("max_iterations", "max_cutbacks")
+               if getattr(case, key) < SCHEMA["solver"][key][1]]
+    words = [f"the case lowers [solver] {', '.join(lowered)}"] if lowered else []
+    if (case.kind == "2d" and not filling and case.psi == 0 and case.plasticity
+            and case.viscosity_2d == 0):
+        words.append("with psi = 0 and viscosity_2d = 0 the discharge increment is not "
+                     "unique once a mechanism forms; the default viscosity makes it well posed")
+    return f" ({'; '.join(words)})" if words else ""
+
+
 def _contact_summary(writer, unsettled):
     """summary.json's ``contact``: the 2D wall's unilateral contact, how many
-    increments were accepted with its active set unsettled (a released node's
-    re-solve failed, so the node stayed on the wall and may pull a little) and at
-    which u1_bar, and the lowest wall pressure of the recorded states."""
+    increments converged with a contact set that the last Newton iteration still
+    changed (a node at zero pressure and zero gap, where either choice satisfies
+    the contact conditions to the tolerance) and at which u1_bar, and the lowest
+    wall pressure of the recorded states."""
     lows = [float(np.nanmin(s.sigma_n_bar)) for s, _ in writer.recorded
             if s.sigma_n_bar is not None and np.isfinite(s.sigma_n_bar).any()]
-    return {"law": "unilateral (Signorini), released nodes free of the wall",
+    return {"law": "unilateral (Signorini), decided in every Newton iteration; released "
+                   "nodes free of the wall",
             "unsettled_increments": len(unsettled), "unsettled_at_u1_bar": unsettled[:20],
             "sigma_n_min_bar_recorded": min(lows) if lows else None}
 

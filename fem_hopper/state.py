@@ -67,17 +67,13 @@ class State:
     # the 2D model's share of the section's area on the yield surface (nan: the slice
     # models, whose plastic share is that of the wall length, from ``zone``)
     plastic_fraction: float = float("nan")
-    # False where the 2D wall contact's active set had not settled when the increment
-    # was accepted (a release whose re-solve failed: the node stayed on the wall)
+    # False where the last Newton iteration of the 2D increment still changed the set
+    # of wall nodes in contact (a node at zero pressure and zero gap)
     contact_settled: bool = True
-    # reached by the driver's last resort, a viscosity walk: to the model's own
-    # rate-independent increment (walk_viscous_ratio 0), or, where that solve failed,
-    # the walk's last viscous stage, with its Duvaut-Lions ratio q
+    # reached by the solver's viscosity homotopy after the cut-backs (its answer the
+    # model's own rate-independent solve), and the number of viscous steps it was
+    # relaxed at its load before that solve converged (0: not relaxed)
     viscous_walk: bool = False
-    walk_viscous_ratio: float = 0.0
-    # a filling increment that the walk did not reach, relaxed at its load: the number
-    # of viscous steps before the model's own solve converged (walks.relax_at_load;
-    # walk_viscous_ratio 0), else 0
     relaxation_steps: int = 0
     # the outlet's mean vertical pressure, from its reactions (the 2D model); nan: the
     # slice models, whose sigma_z_bar[0] is the section's mean at the outlet

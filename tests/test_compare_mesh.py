@@ -12,7 +12,7 @@ import pytest
 from conftest import cli, small_wedge
 
 from fem_hopper.case import load_case
-from fem_hopper.regularisation import force_change, segment_normal_forces
+from fem_hopper.checks import force_change, segment_normal_forces
 from fem_hopper.run import run as run_case
 from fem_hopper.studies.compare_mesh import ERROR_PER_CHANGE, segment_changes
 from fem_hopper.wedge.model import WedgeFE
@@ -49,7 +49,8 @@ def test_the_refined_mesh_is_the_same_wedge_at_half_the_element_size():
     assert np.abs(x - z * math.tan(math.radians(30.0))).max() <= 1e-12
     assert _longest_edge(fine.mesh) == pytest.approx(0.5 * _longest_edge(coarse.mesh),
                                                      rel=1e-12)
-    summary = fine.summary_fields()["mesh"]
+    from fem_hopper.session import model_summary
+    summary = model_summary(fine)["mesh"]
     assert summary == {"source": "generated", "refinements": 1,
                        "triangles": fine.mesh.t.shape[1], "vertices": fine.mesh.p.shape[1]}
 

@@ -3,10 +3,12 @@
 Each room (a subpackage or a top-level module) may import only the rooms below it
 in ``RANK`` and itself (the order of ``fem_hopper/__init__.py``'s Layout list);
 the explicit import graph has no cycle; internal imports are at module level
-(none hidden inside functions); no ``import *``; every subpackage says in its
-docstring what lives there and what it may import. The graph is read from the
-source with ``ast``, so a new upward import fails here before anyone has to
-notice it.
+(none hidden inside functions), but for the command line's, which imports each
+command's module when that command runs so that ``fem-hopper --help`` and
+``check`` start at once; no ``import *``; every subpackage says in its docstring
+what lives there and what it may import; the top level holds only the entry
+points. The graph is read from the source with ``ast``, so a new upward import
+fails here before anyone has to notice it.
 """
 
 import ast
@@ -17,12 +19,15 @@ import pytest
 import fem_hopper
 
 PACKAGE = Path(fem_hopper.__file__).resolve().parent
-RANK = {"errors": 0, "state": 0, "material": 0, "estimators": 0, "progress": 0, "case": 1,
-        "newton": 1, "walks": 2, "contact": 3,
-        "theory": 4, "increments": 4, "model1d": 4, "wedge": 4, "fe_key_results": 4,
-        "run": 5, "wall_forces": 5, "vtk_files": 5, "output": 6, "plots": 6,
-        "regularisation": 6, "session": 7, "studies": 8, "verify": 9, "cli": 10,
-        "__main__": 11, "__init__": 12}
+RANK = {"errors": 0, "state": 0, "material": 0, "case": 1, "solver": 1, "post": 1,
+        "theory": 2, "model1d": 3, "wedge": 3, "admission": 4, "run": 5, "output": 6,
+        "checks": 7, "session": 8, "studies": 9, "verify": 10, "cli": 11, "__main__": 12,
+        "__init__": 13}
+# the top level's modules: the entry points, the exceptions and the State
+TOP_LEVEL = {"__init__", "__main__", "cli", "admission", "run", "session", "errors", "state"}
+# the modules whose imports may wait until they are needed: the command line's (each
+# command's module when that command runs) and the package's heavy exports (PEP 562)
+LAZY = {"fem_hopper.cli", "fem_hopper"}
 
 
 def _modules():
@@ -97,7 +102,12 @@ def test_no_upward_import(name):
 def test_internal_imports_at_module_level_and_named(name):
     for target, line, inner in EDGES[name]:
         assert target != "*", f"{name}:{line}: import *"
-        assert not inner, f"{name}:{line} imports {target} inside a function"
+        assert not inner or name in LAZY, f"{name}:{line} imports {target} inside a function"
+
+
+def test_the_top_level_holds_only_the_entry_points():
+    top = {p.stem for p in PACKAGE.glob("*.py")}
+    assert top == TOP_LEVEL, f"move into a subpackage: {sorted(top - TOP_LEVEL)}"
 
 
 def test_the_import_graph_has_no_cycle():
@@ -121,10 +131,10 @@ def test_the_import_graph_has_no_cycle():
 def test_a_planted_upward_import_is_caught(tmp_path, monkeypatch):
     # the check itself must be able to fail: a case.py that imports the driver
     fake = tmp_path / "case.py"
-    fake.write_text("from .increments import Newton\n")
+    fake.write_text("from .run import run\n")
     monkeypatch.setitem(MODULES, "fem_hopper.case", (fake, False))
     edges = _imports("fem_hopper.case")
-    assert edges == [("fem_hopper.increments", 1, False)]
+    assert edges == [("fem_hopper.run", 1, False)]
     assert RANK[_room(edges[0][0])] > RANK["case"]
 
 
@@ -133,3 +143,15 @@ def test_a_planted_upward_import_is_caught(tmp_path, monkeypatch):
 def test_each_subpackage_says_what_lives_there(name):
     doc = ast.get_docstring(ast.parse(MODULES[name][0].read_text())) or ""
     assert "Lives here" in doc and "May import" in doc, name
+
+
+def test_the_solvers_functions_are_short():
+    """The solver is read by whoever changes it: no function of it over 60 lines
+    (docstring included)."""
+    for name, (path, _) in MODULES.items():
+        if not name.startswith("fem_hopper.solver"):
+            continue
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                length = node.end_lineno - node.lineno + 1
+                assert length <= 60, f"{name}.{node.name}: {length} lines"

@@ -10,7 +10,7 @@ import pytest
 import scipy.sparse as sp
 from conftest import cli, merged, write_case
 
-from fem_hopper.case import case_from_dict
+from fem_hopper.case import case_from_dict, load_case
 from fem_hopper.errors import CaseError
 from fem_hopper.wedge import linear
 from fem_hopper.wedge.linear import Reduction, SuperLUSolver, linear_solver, pardiso_available
@@ -34,36 +34,36 @@ def wedge(**solver):
 def plastic_tangent(fe, seed=3):
     """A folded tangent at a random plastic, sliding state (nonsymmetric)."""
     u = np.random.default_rng(seed).normal(size=fe.ndofs) * 0.05
-    R, K, trial = fe.evaluate(u, fe.initial_state(), 1.0)
-    assert np.any(trial["region"] != 0)
-    return R, K
+    ev = fe.evaluate(u, fe.initial_state(), 1.0)
+    assert np.any(ev.trial["region"] != 0)
+    return ev.residual, ev.tangent.K
 
 
-@pytest.mark.parametrize("released", [False, True])
-def test_reduction_equals_the_sparse_product(released):
-    """(P K T) from the fixed map equals SciPy's P @ K @ T, also with wall nodes
-    released (another P, T): bar 1e-13 of max |K| (the sums are the same
-    products in another order); its pattern keeps the entries that cancel."""
+def reduction(fe):
+    return Reduction(fe.dofs.P, fe.dofs.T, fe.fe._csr)
+
+
+def test_reduction_equals_the_sparse_product():
+    """(P K T) from the fixed map equals SciPy's P @ K @ T: bar 1e-13 of max |K| (the
+    sums are the same products in another order); its pattern keeps the entries
+    that cancel."""
     fe = wedge()
-    if released:
-        mask = np.zeros(len(fe.wall_nodes), bool)
-        mask[[0, 3, -1]] = True
-        fe = fe.with_contact(mask)
+    P, T = fe.dofs.P, fe.dofs.T
     _, K = plastic_tangent(fe)
-    red = Reduction(fe.P, fe.T, fe._csr)
+    red = reduction(fe)
     Kr = red(K)
-    ref = (fe.P @ K @ fe.T).tocsc()
+    ref = (P @ K @ T).tocsc()
     assert Kr.shape == ref.shape
     assert abs(Kr - ref).max() <= 1e-13 * abs(K).max()
     assert Kr.nnz >= ref.nnz
     # another K on the same pattern: the same map
     _, K2 = plastic_tangent(fe, seed=8)
-    assert abs(red(K2) - (fe.P @ K2 @ fe.T)).max() <= 1e-13 * abs(K2).max()
+    assert abs(red(K2) - (P @ K2 @ T)).max() <= 1e-13 * abs(K2).max()
 
 
 def test_reduction_refuses_another_pattern():
     fe = wedge()
-    red = Reduction(fe.P, fe.T, fe._csr)
+    red = reduction(fe)
     with pytest.raises(ValueError, match="pattern"):
         red(sp.identity(fe.ndofs, format="csr"))
 
@@ -71,7 +71,7 @@ def test_reduction_refuses_another_pattern():
 def test_superlu_solves_the_reduced_tangent():
     fe = wedge()
     _, K = plastic_tangent(fe)
-    Kr = Reduction(fe.P, fe.T, fe._csr)(K)
+    Kr = reduction(fe)(K)
     b = np.random.default_rng(1).normal(size=Kr.shape[0])
     x = SuperLUSolver().solve(Kr, b)
     assert np.linalg.norm(Kr @ x - b) <= 1e-10 * np.linalg.norm(b)
@@ -112,8 +112,10 @@ def test_summary_names_the_linear_solver(tmp_path):
     assert r.returncode == 0, r.stderr
     s = json.loads((tmp_path / "o" / "summary.json").read_text())
     assert s["linear_solver"]["asked"] == "auto"
-    # a small mesh: auto is superlu whether the extra is there or not
-    assert s["linear_solver"]["used"] == "superlu"
+    # auto: pardiso where the extra is installed and the system is large enough
+    unknowns = WedgeFE(load_case(case)).reduction.shape[1]
+    big = pardiso_available() and unknowns >= linear.AUTO_PARDISO_UNKNOWNS
+    assert s["linear_solver"]["used"] == ("pardiso" if big else "superlu")
 
 
 @needs_pardiso
@@ -122,7 +124,7 @@ def test_pardiso_reuses_its_analysis_and_matches_superlu():
     RESIDUAL_BAR, and the same corrections as SuperLU to 1e-8 relative (both
     are direct solves of the same system, whose condition here is ~1e5)."""
     fe = wedge()
-    red = Reduction(fe.P, fe.T, fe._csr)
+    red = reduction(fe)
     solver = linear.PardisoSolver(threads=1)
     for seed in (3, 8):
         _, K = plastic_tangent(fe, seed)
@@ -141,7 +143,7 @@ def test_pardiso_falls_back_to_superlu_when_its_residual_fails(monkeypatch):
     the solve to SuperLU, whose answer is returned and counted."""
     fe = wedge()
     _, K = plastic_tangent(fe)
-    Kr = Reduction(fe.P, fe.T, fe._csr)(K)
+    Kr = reduction(fe)(K)
     b = np.ones(Kr.shape[0])
     monkeypatch.setattr(linear, "RESIDUAL_BAR", -1.0)
     solver = linear.PardisoSolver()
@@ -155,15 +157,15 @@ def test_a_2d_run_with_pardiso_equals_the_superlu_run():
     """The same case through both solvers: the wall pressure agrees to 1e-8 of its
     largest value (Newton's tolerance is 1e-10 on the residual; the two differ
     by round-off in each correction)."""
-    from fem_hopper.increments import loading_programme, run_increments
+    from fem_hopper.solver import Settings, loading_programme, run_increments
     out = {}
     for name in ("superlu", "pardiso"):
         fe = wedge(linear_solver=name)
         case = fe.case
-        states = [s for s, _, _ in run_increments(fe, loading_programme(case), case.tolerance,
-                                                  case.max_iterations, case.max_cutbacks)]
+        states = [s for s, _, _ in run_increments(fe, loading_programme(case),
+                                                  Settings.of(case))]
         out[name] = states[-1]
-        assert fe.linear_solver_summary()["used"] == name
+        assert fe.solver.name == name
     a, b = out["superlu"].sigma_n_bar, out["pardiso"].sigma_n_bar
     m = np.isfinite(a)
     assert out["superlu"].u1_bar == out["pardiso"].u1_bar == 1.0

@@ -112,13 +112,14 @@ def test_einsum_assembly_equals_skfem_assembly(order):
     enters. Tolerance: both sides sum the same O(1) products in a different
     order, so they agree to round-off (1e-12).
     """
-    from fem_hopper.newton import sparse_correction
+    from fem_hopper.solver import sparse_correction
     fe = SliceFE(make_case(15.0, 15.0, elements=30, order=order))
     rng = np.random.default_rng(0)
     mat = fe.initial_state()
     mat = {"eps_p": rng.normal(size=mat["eps_p"].shape) * 0.3, "region": mat["region"]}
     w = rng.normal(size=fe.ndofs) * 0.1 + 1.0
-    R, K, trial = fe.evaluate(w, mat, 1.0)
+    ev = fe.evaluate(w, mat, 1.0)
+    R, K, trial = ev.residual, ev.tangent, ev.trial
     assert set(np.unique(trial["region"])) == {0, 1, 2, 3, 4}
     R_ref, K_ref = fe.assembled(w, mat, 1.0)
     u = fe.band
@@ -128,7 +129,7 @@ def test_einsum_assembly_equals_skfem_assembly(order):
         dense[i, i + d] = K[u - d, i + d]
     assert np.abs(R - R_ref).max() <= 1e-12 * np.abs(R_ref).max()
     assert np.abs(dense - K_ref.toarray()).max() <= 1e-12 * np.abs(dense).max()
-    dw = fe.correction(K, R, np.array([0.3]))
+    dw = fe.correction(ev, np.array([0.3]))
     dw_ref = sparse_correction(K_ref, R_ref, fe.free, fe.prescribed_dofs, np.array([0.3]))
     # two different direct solvers agree to (condition number) x (round-off);
     # the apex points (tangent 1e-6 D) make this random tangent ill-conditioned

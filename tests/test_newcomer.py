@@ -10,7 +10,7 @@ import meshio
 import numpy as np
 from conftest import ROOT, cli, merged, write_case
 
-from fem_hopper.progress import Bar, Progress
+from fem_hopper.output.progress import Bar, Progress
 from fem_hopper.state import State
 from fem_hopper.wedge.mesh import wedge_mesh, write_mesh
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from fem_hopper.case import case_from_dict
-from fem_hopper.output import history_row
+from fem_hopper.output.writer import history_row
 from fem_hopper.run import model_for, run
 
 

@@ -115,8 +115,8 @@ def test_wedge_mass_flow_limit_is_kinematic():
 
 
 def _filling_2d(mu):
-    from fem_hopper.increments import loading_programme
     from fem_hopper.run import run
+    from fem_hopper.solver import loading_programme
     case = case_from_dict({
         "hopper": {"theta_w": 30.0, "wall_friction": mu, "z1": 1.0, "z2": 5.0},
         "material": {"E": 1.0, "nu": 1 / 3, "phi": 30.0, "psi": 0.0, "c": 0.0, "gamma": 1.0},
@@ -129,14 +129,16 @@ def _filling_2d(mu):
     return len(states) == steps
 
 
-def test_the_2d_filling_fails_where_the_criterion_says():
-    """The 2D model's static filling (fully mobilised friction, theta_w = phi = 30)
-    converges at mu = 26 and fails from 27 deg; the kinematic criterion puts the
-    limit at 26.565 deg, between them."""
+def test_the_kinematic_limit_is_one_of_flow_not_of_statics():
+    """The kinematic criterion (tan mu = sin phi: 26.565 deg at phi = 30) says where the
+    material stops sliding along the wall in discharge, not where a static state stops
+    existing: the 2D model's filling with fully mobilised friction (theta_w = phi = 30)
+    converges on both sides of it, at mu = 26 and 27 deg (a wall state is admissible
+    while tan(mu) <= tan(phi))."""
     lim = flow_pattern(30.0, 20.0, 30.0)["limit_wall_friction"]
     assert 26.0 < lim < 27.0
     assert _filling_2d(26.0)
-    assert not _filling_2d(27.0)
+    assert _filling_2d(27.0)
 
 
 def test_check_and_summary_report_the_field_and_warn_outside_mass_flow(tmp_path):

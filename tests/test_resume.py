@@ -43,15 +43,13 @@ def _same_runs(a, b):
         {k: v for k, v in sb.items() if not k.startswith("elapsed")}
 
 
-@pytest.mark.parametrize("kind, stop, overrides", [
-    ("1d", 9, {"model": {"elements": 40}}),
-    # 15/10/40, N = 5: increment 25 is the first half of a cut-back, so the run
-    # resumes in the middle of a target (done = 0.5, ds = 0.5)
-    ("2d", 26, {"hopper": {"theta_w": 15.0, "wall_friction": 10.0},
-                "material": {"phi": 40.0}}),
+@pytest.mark.parametrize("kind, overrides", [
+    ("1d", {"model": {"elements": 40}}),
+    # 15/10/40, N = 5: its discharge has cut steps, so the run is stopped right after
+    # the first one and resumes in the middle of a target (a fraction of it done)
+    ("2d", {"hopper": {"theta_w": 15.0, "wall_friction": 10.0}, "material": {"phi": 40.0}}),
 ])
-def test_a_resumed_run_equals_an_uninterrupted_one(case_file, tmp_path, kind, stop,
-                                                   overrides):
+def test_a_resumed_run_equals_an_uninterrupted_one(case_file, tmp_path, kind, overrides):
     u1_max = 30.0 if kind == "2d" else 2.0
     path = case_file(discharge={"u1_bar_max": u1_max, "steps": 30 if kind == "2d" else 8,
                                 "record": [u1_max / 2, u1_max]},
@@ -61,14 +59,19 @@ def test_a_resumed_run_equals_an_uninterrupted_one(case_file, tmp_path, kind, st
     a, b = tmp_path / "a", tmp_path / "b"
     a.mkdir()
     b.mkdir()
-    assert run_to_folder(case, a).status == "completed"
+    done = run_to_folder(case, a)
+    assert done.status == "completed"
     assert not (a / CHECKPOINT).exists()          # a completed run keeps none
+    planned = set(case.discharge_schedule()) | {0.0}
+    # 1D: any increment; 2D: the one after the first that ends inside a target
+    inside = [r["step"] for r in done.writer.history if float(r["u1_bar"]) not in planned]
+    stop = 9 if kind == "1d" else int(inside[0]) + 1
     o = run_to_folder(case, b, on_state=_stop_at(stop))
     assert o.status == "interrupted"
     position = load_checkpoint(b)["driver"]
-    assert position["step"] == stop - 1           # the increment the stop cut short
+    assert position.increments == stop - 1       # the increment the stop cut short
     if kind == "2d":
-        assert position["done"] == 0.5            # inside a halved target
+        assert 0 < position.done < 1              # inside a cut target
     r = cli("run", "--resume", b, "--quiet")
     assert r.returncode == 0, r.stderr
     assert not (b / CHECKPOINT).exists()

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from conftest import cli
 
-from fem_hopper.output import HISTORY_COLUMNS, PROFILE_COLUMNS
+from fem_hopper.output.writer import HISTORY_COLUMNS, PROFILE_COLUMNS
 
 SMALL = {"discharge": {"u1_bar_max": 12.0, "steps": 24, "record": [0.5, 5.0]},
          "model": {"elements": 60}}
@@ -153,8 +153,8 @@ def test_ctrl_c_inside_the_writing_of_an_increment_waits_for_it(case_file, tmp_p
     # its last left summary.json with a last converged increment newer than the last
     # recorded one (CI saw 1.275 against 1.2); the subprocess test above hits that window
     # only by chance, so here the signal is sent from inside the history row's writing
-    from fem_hopper import output
     from fem_hopper.case import load_case
+    from fem_hopper.output import writer as output
     from fem_hopper.session import run_to_folder
 
     case = load_case(case_file(discharge={"u1_bar_max": 12.0, "steps": 24}, model={"elements": 40}))
@@ -184,10 +184,10 @@ def test_ctrl_c_inside_the_writing_of_an_increment_waits_for_it(case_file, tmp_p
     assert summary["recorded_u1_bar"][-1] == summary["last_converged"]["u1_bar"]
 
 
-def test_a_2d_psi0_stop_in_filling_points_to_the_fine_mesh_finding(case_file, tmp_path):
+def test_a_stop_under_lowered_solver_limits_says_so(case_file, tmp_path):
     # one Newton iteration and no cut-back: the 2D first filling increment (psi = 0)
-    # cannot converge, whatever walk the driver tries. The hint is the filling one
-    # (the discharge viscosity does not act there), not the discharge one
+    # cannot converge, whatever the homotopy tries. The hint names the limits the case
+    # lowered, and not the rate-independent discharge's (a filling stop)
     out = tmp_path / "out"
     case = case_file(material={"phi": 40.0, "psi": 0.0},
                      discharge={"u1_bar_max": 2.0, "steps": 2},
@@ -195,8 +195,9 @@ def test_a_2d_psi0_stop_in_filling_points_to_the_fine_mesh_finding(case_file, tm
                      solver={"max_iterations": 1, "max_cutbacks": 0, "viscosity_2d": 0.0})
     r = cli("run", case, "--out", out, "--quiet")
     assert r.returncode == 1
-    assert "2D filling with psi = 0 can stop on fine meshes" in r.stderr
-    assert "has no unique discharge increment" not in r.stderr
+    assert ("the case lowers [solver] max_iterations to 1 (default 25), max_cutbacks to 0 "
+            "(default 10)") in r.stderr
+    assert "discharge increment is not unique" not in r.stderr
     assert json.loads((out / "summary.json").read_text())["status"] == "failed"
 
 

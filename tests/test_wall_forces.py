@@ -10,11 +10,9 @@ from conftest import cli
 from scipy.integrate import quad
 
 from fem_hopper.case import case_from_dict
-from fem_hopper.increments import Newton, loading_programme
+from fem_hopper.post.wall_forces import segment_forces, segment_mean_pressure, wall_forces
 from fem_hopper.run import model_for, run
-from fem_hopper.state import Increment
 from fem_hopper.theory.slice_theory import SliceTheory
-from fem_hopper.wall_forces import segment_forces, segment_mean_pressure, wall_forces
 
 WEDGE = {"hopper": {"theta_w": 30.0, "wall_friction": 20.0, "z1": 1.0, "z2": 5.0},
          "material": {"E": 1.0, "nu": 1 / 3, "phi": 30.0, "psi": 0.0, "c": 0.0, "gamma": 1.0}}
@@ -63,19 +61,19 @@ def test_segment_mean_pressure_is_the_mean_of_sigma_n_over_the_segment():
 
 
 def _converged_2d(h):
-    """A converged 2D state at u1_bar = 1 and its reactions (plain Newton, coarse mesh)."""
+    """A converged 2D state at u1_bar = 1 and its reactions (coarse mesh)."""
     case = case_from_dict({**WEDGE, "discharge": {"u1_bar_max": 1.0, "steps": 1},
                            "model": {"kind": "2d"}})
     fe = model_for(case, h=h)
-    newton = Newton(fe, 1e-10, 50)
-    w, st = np.zeros(fe.ndofs), fe.initial_state()
-    for t in loading_programme(case):
-        w, trial, *_ = newton.solve(w, st, t.load, t.u1)
-        st = fe.commit(trial, t.u1)
-    # internal - gravity, no wall law, from the converged stresses (re-evaluating from
-    # the committed state would return the viscous stress rate independently)
-    R = fe.internal_force(trial["sigma"]) - fe.weight
-    return case, fe, fe.make_state(w, trial, Increment(1, False, 1.0, 1.0, 1, 0.0)), R
+    last = {}
+    states = [s for s, _, _ in run(case, fe, checkpoint=lambda p: last.update(p=p))]
+    p = last["p"]
+    # the last increment evaluated again from its start gives its converged stresses
+    # (from the committed state the return would be rate independent)
+    trial = fe.evaluate(p.w, p.prev_state, 1.0).trial
+    # internal - gravity, no wall law
+    R = fe.fe.internal_force(trial["sigma"]) - fe.weight
+    return case, fe, states[-1], R
 
 
 def test_2d_segment_total_is_the_wall_reactions():
@@ -85,9 +83,9 @@ def test_2d_segment_total_is_the_wall_reactions():
     exactly, which is Simpson's rule: the total is the sum of those nodal normal
     reactions, an identity to round-off."""
     case, fe, state, R = _converged_2d(0.4)
-    n = fe.wall_normals
+    n = fe.dofs.wall_normals
     right = n[:, 0] > 0
-    ix, iz = fe.wall_nodes[right, 0], fe.wall_nodes[right, 1]
+    ix, iz = fe.dofs.wall_nodes[right, 0], fe.dofs.wall_nodes[right, 1]
     reactions = -(R[ix] * n[right, 0] + R[iz] * n[right, 1]).sum()
     _, _, N, T = wall_forces(case, state)
     assert N.sum() == pytest.approx(reactions, rel=1e-12)

@@ -1,4 +1,4 @@
-"""Is the half-viscosity change of issue 15's 1 % criterion a rate effect? (part 1)
+"""Is the half-viscosity change of a 2D run's segment forces a rate effect, or noise?
 
 Every row of the robustness grid (``grid_2d.py``: default settings, u1_bar to
 60 in 60 increments) is run once as it is and then four times more:
@@ -8,9 +8,10 @@ Every row of the robustness grid (``grid_2d.py``: default settings, u1_bar to
 * ``steps2``: the same viscosity, 120 increments instead of 60 (the
   pseudo-time u1 discretised twice as finely, which is no change of the model).
 
-For each second run: the largest change of a wall segment force and of the total
-over the peak wall force (``fem_hopper.regularisation.force_change``, the measure
-of the criterion), with the u1_bar and segment where the segment change is largest.
+For each second run: the largest change of a wall segment force, of the total and
+of a segment's envelope (its largest force over the run) over the peak wall force
+(``fem_hopper.checks.force_change``), with the u1_bar and segment where the segment
+change is largest.
 
 Why: a rate effect is a smooth function of the viscosity, so a 1 % change of it
 moves the loads by about a fiftieth of what halving it does (``noise_ratio``, the
@@ -35,16 +36,17 @@ from concurrent.futures import ProcessPoolExecutor
 
 import grid_2d
 
-from fem_hopper import regularisation
+from fem_hopper import checks
 from fem_hopper.case import case_from_dict
-from fem_hopper.regularisation import CRITERION, force_change
+from fem_hopper.checks import CRITERION, force_change
 from fem_hopper.run import check_case
-from fem_hopper.wedge.regularised import VISCOSITY_2D
+from fem_hopper.wedge.regularisation import VISCOSITY_2D
 
 # (name, factor on the viscosity, factor on the increments)
 VARIANTS = (("half", 0.5, 1), ("minus1", 0.99, 1), ("plus1", 1.01, 1), ("steps2", 1.0, 2))
 MEASURES = (("segment", "segment_change_over_peak_wall_force"),
             ("total", "total_change_over_peak_wall_force"),
+            ("envelope", "envelope_change_over_peak_wall_force"),
             ("at_u1_bar", "at_u1_bar"), ("at_segment", "segment"))
 COLUMNS = (("mesh", "theta_w", "mu", "wall_law", "phi", "N", "psi", "triangles", "completed",
             "seconds")
@@ -55,15 +57,16 @@ COLUMNS = (("mesh", "theta_w", "mu", "wall_law", "phi", "N", "psi", "triangles",
 def noise_ratio(half, minus1, plus1):
     """The larger 1 % change of a segment force over the half-viscosity change:
     about 0.02 for a smooth rate effect, about 1 where the change is noise."""
-    return regularisation.noise_ratio(half, max(minus1, plus1))
+    return checks.noise_ratio(half, max(minus1, plus1))
 
 
-def _forces(row, mesh, viscosity_factor, steps_factor):
-    """(triangles, u1_bar -> segment N_bar, seconds, stopped) of one run of a grid row."""
+def _forces(row, mesh, viscosity_factor, steps_factor, discharge):
+    """(triangles, u1_bar -> segment N_bar, seconds, stopped) of one run of a grid row,
+    discharged to ``discharge`` = (u1_bar_max, steps) with its steps times steps_factor."""
     solver = ({"viscosity_2d": viscosity_factor * VISCOSITY_2D}
               if viscosity_factor != 1.0 else None)
-    d = grid_2d.case_dict(row, solver)
-    d["discharge"]["steps"] = grid_2d.STEPS * steps_factor
+    u1_bar_max, steps = discharge
+    d = grid_2d.case_dict(row, solver, u1_bar_max, steps * steps_factor)
     h = grid_2d.mesh_size(row["N"], mesh)
     case = case_from_dict(d)
     check_case(case)
@@ -73,8 +76,8 @@ def _forces(row, mesh, viscosity_factor, steps_factor):
 
 def one_row(job):
     """The base run of one grid row and its four variants; its CSV row as a dict."""
-    row, mesh = job
-    triangles, base, seconds, stopped = _forces(row, mesh, 1.0, 1)
+    row, mesh, discharge = job
+    triangles, base, seconds, stopped = _forces(row, mesh, 1.0, 1, discharge)
     _, mu, law = row["wall"]
     out = {"mesh": mesh, "theta_w": row["theta_w"], "mu": row["phi"] if mu is None else mu,
            "wall_law": law, "phi": row["phi"], "N": row["N"], "psi": row["psi"],
@@ -83,14 +86,14 @@ def one_row(job):
     if stopped:
         return out
     for name, fv, fs in VARIANTS:
-        _, other, _, why = _forces(row, mesh, fv, fs)
+        _, other, _, why = _forces(row, mesh, fv, fs, discharge)
         if why:
             out["stopped"] += f"{name}: {why}; "
             continue
         change = force_change(base, other)
         for m, key in MEASURES:
             v = change[key]
-            out[f"{name}_{m}"] = f"{v:.3e}" if m in ("segment", "total") else v
+            out[f"{name}_{m}"] = f"{v:.3e}" if m in ("segment", "total", "envelope") else v
     if all(f"{v}_segment" in out for v in ("half", "minus1", "plus1")):
         ratio = noise_ratio(*(float(out[f"{v}_segment"]) for v in ("half", "minus1", "plus1")))
         out["noise_ratio"] = f"{ratio:.3f}"
@@ -134,6 +137,12 @@ def main(argv=None):
     p.add_argument("--table", metavar="CSV", help="print the docs' table of a CSV")
     p.add_argument("--meshes", default="h", help="a comma list of h, h/2, h/4")
     p.add_argument("--jobs", type=int, default=1)
+    p.add_argument("--first", type=int, default=None, metavar="N",
+                   help="only the first N rows of each mesh (a quick look)")
+    p.add_argument("--u1-bar-max", type=float, default=grid_2d.U1_BAR_MAX,
+                   help=f"the discharge's end (default {grid_2d.U1_BAR_MAX:g}, the grid's)")
+    p.add_argument("--steps", type=int, default=grid_2d.STEPS,
+                   help=f"its increments (default {grid_2d.STEPS}, the grid's)")
     a = p.parse_args(argv)
     if a.table:
         print(table(read_rows(a.table)))
@@ -141,8 +150,8 @@ def main(argv=None):
     if not a.out:
         p.error("--out CSV is needed to run the study")
     rows = grid_2d.material_rows()
-    jobs = [(r, mesh) for mesh in a.meshes.split(",")
-            for r in (rows if mesh == "h" else grid_2d.half_fraction(rows))]
+    jobs = [(r, mesh, (a.u1_bar_max, a.steps)) for mesh in a.meshes.split(",")
+            for r in (rows if mesh == "h" else grid_2d.half_fraction(rows))[:a.first]]
     with open(a.out, "w", newline="") as f:
         w = csv.DictWriter(f, COLUMNS)
         w.writeheader()

@@ -11,28 +11,22 @@ then discharged to ``u1_bar_max = 60`` in 60 increments. The grid:
   (``meshes/make_wedge_gmsh.py``; needs gmsh).
 
 For each row: whether it completed, the u1_bar reached, increments, cut-backs,
-Newton iterations and seconds, the lowest wall pressure (``sigma_n_min_bar``),
-the increments that kept an unsettled contact set, the linear solver that
-``auto`` chose (pardiso on the larger meshes where the ``fast`` extra is
-installed), and with ``--half`` the same run with half the
-default regularisation and the largest change of a wall segment force against
-the peak wall force of the run (the 1 % criterion of issue 15), against the
-largest segment force, of the total, and of each segment's envelope (its largest
-force over the run); with micro-rotations (``--solver cosserat_length_2d=L``) also
-the run with half their length (the ``half_length_*`` columns, the same measures).
+Newton iterations and seconds, the lowest wall pressure (``sigma_n_min_bar``), the
+increments the solver's recoveries reached (a branch switch, the viscosity
+homotopy) and those relaxed at their load, the increments whose last Newton
+iteration still changed the contact set, the linear solver that ``auto`` chose
+(pardiso where the ``fast`` extra is installed), and with ``--half`` the same run
+with half the discharge viscosity and the largest change of a wall segment force
+against the peak wall force of the run, against the largest segment force, of the
+total, and of each segment's envelope (its largest force over the run).
 
     python verification/grid_2d.py --out grid.csv            # default mesh rows
     python verification/grid_2d.py --meshes all --half --jobs 2 --out grid.csv
-    python verification/grid_2d.py --table grid.csv           # the README's table
+    python verification/grid_2d.py --table grid.csv           # the docs' table
 
-The shipped ``verification/grid_2d.csv`` ran ``--meshes h,h/2 --half`` and
-``--meshes h/4,gmsh`` (without the half-viscosity runs, which double the fine
-meshes' hour) and joined the two. Rows ``h/4 30/30/30/15/0`` and ``gmsh
-30/30/30/15/0``, which stopped in filling, were run again after the relaxation at the
-load (session 11; their seconds with other jobs on the machine) and replaced: the relaxation acts only where a run would
-stop, and the 48 default-mesh rows run again gave the same increments, cut-backs and
-Newton iterations. The envelope column was added in session 12 from ``--meshes h,h/2
---half`` run again, whose every other column came out the same to the digit.
+The shipped ``verification/grid_2d.csv`` joins ``--meshes h,h/2 --half`` and
+``--meshes h/4,gmsh`` (without the half-viscosity runs, which would double the fine
+meshes' time).
 
 Compression positive; wall forces normalised by gamma z1^2.
 """
@@ -41,7 +35,11 @@ from __future__ import annotations
 
 import argparse
 import csv
+import importlib.util
 import itertools
+import json
+import math
+import subprocess
 import sys
 import tempfile
 import time
@@ -51,12 +49,8 @@ from pathlib import Path
 import numpy as np
 
 from fem_hopper.case import case_from_dict
+from fem_hopper.checks import half_viscosity_effect, segment_normal_forces
 from fem_hopper.errors import SolverError
-from fem_hopper.regularisation import (
-    half_length_effect,
-    half_viscosity_effect,
-    segment_normal_forces,
-)
 from fem_hopper.run import check_case, model_for, run
 
 WALLS = (("10 full", 10.0, "full"), ("20 full", 20.0, "full"), ("phi reg", None, "regularised"))
@@ -65,11 +59,10 @@ FACTORS = {"theta_w": (15.0, 30.0), "wall": WALLS, "phi": (30.0, 40.0), "N": (5,
 U1_BAR_MAX, STEPS = 60.0, 60
 COLUMNS = ("mesh", "theta_w", "mu", "wall_law", "phi", "N", "psi", "triangles", "completed",
            "u1_bar_reached", "increments", "cutbacks", "iterations", "seconds", "sigma_n_min_bar",
+           "branch_switches", "viscous_walks", "relaxed_increments",
            "unsettled_increments", "linear_solver", "stopped",
            "half_segment_over_peak_wall_force", "half_segment_over_peak_segment_force",
-           "half_total_over_peak_wall_force", "half_envelope_over_peak_wall_force",
-           "half_length_segment_over_peak_wall_force", "half_length_total_over_peak_wall_force",
-           "half_length_envelope_over_peak_wall_force")
+           "half_total_over_peak_wall_force", "half_envelope_over_peak_wall_force")
 
 
 _HALF = {"segment_change_over_peak_wall_force": "half_segment_over_peak_wall_force",
@@ -98,31 +91,38 @@ def half_fraction(rows):
     return keep
 
 
-def case_dict(row, solver=None):
+def case_dict(row, solver=None, u1_bar_max=U1_BAR_MAX, steps=STEPS):
     _, mu, law = row["wall"]
     mu = row["phi"] if mu is None else mu
     d = {"hopper": {"theta_w": row["theta_w"], "wall_friction": mu, "z1": 1.0,
                     "z2": float(row["N"])},
          "material": {"E": 1.0, "nu": 1 / 3, "phi": row["phi"], "psi": row["psi"], "c": 0.0,
                       "gamma": 1.0},
-         "discharge": {"u1_bar_max": U1_BAR_MAX, "steps": STEPS,
-                       "record": [U1_BAR_MAX / 4, U1_BAR_MAX / 2, U1_BAR_MAX]},
+         "discharge": {"u1_bar_max": u1_bar_max, "steps": steps,
+                       "record": [u1_bar_max / 4, u1_bar_max / 2, u1_bar_max]},
          "model": {"kind": "2d", "wall_law": law}}
     if solver:
         d["solver"] = solver
     return d
 
 
+GMSH_SCRIPT = Path(__file__).resolve().parents[1] / "meshes" / "make_wedge_gmsh.py"
+
+
 def _gmsh_mesh(row, folder):
-    """A gmsh mesh of the row's hopper (about 2k triangles), or None without gmsh."""
-    try:
-        sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "meshes"))
-        import make_wedge_gmsh
-    except ImportError:
+    """A gmsh mesh of the row's hopper (about 2k triangles), or None without gmsh.
+
+    Made by the gmsh script in a process of its own: gmsh loaded into this one
+    changes MKL's round-off, and so Pardiso's answers (by 5e-13 of sigma_n on a
+    test wedge), which a non-associated increment can turn into another branch."""
+    if importlib.util.find_spec("gmsh") is None:
         return None
     path = Path(folder) / f"gmsh_t{row['theta_w']:g}_N{row['N']}.msh"
     if not path.exists():
-        make_wedge_gmsh.make(row["theta_w"], 1.0, float(row["N"]), (row["N"] - 1) / 48, path)
+        subprocess.run([sys.executable, str(GMSH_SCRIPT), "--theta-w", str(row["theta_w"]),
+                        "--z1", "1", "--z2", str(float(row["N"])), "--h",
+                        str((row["N"] - 1) / 48), "-o", str(path)],
+                       check=True, capture_output=True)
     return path
 
 
@@ -157,8 +157,10 @@ def mesh_size(n, mesh):
 def run_columns(model, states, seconds, stopped):
     """The columns of one :func:`run_case` run that every robustness study writes:
     triangles, completed, u1_bar reached, increments, cut-backs, Newton iterations,
-    seconds, the lowest wall pressure of any state (the wall never pulls: >= -1e-3)
-    and why it stopped."""
+    seconds, the lowest wall pressure of any state (the wall never pulls: >= -1e-3),
+    the increments the solver's recoveries reached (a branch switch, the viscosity
+    homotopy after the cut-backs) and those relaxed at their load, and why it
+    stopped."""
     last = states[-1][0] if states else None
     return {"triangles": model.mesh.t.shape[1], "completed": not stopped,
             "u1_bar_reached": last.u1_bar if last else 0.0, "increments": len(states),
@@ -166,13 +168,33 @@ def run_columns(model, states, seconds, stopped):
             "iterations": sum(s.iterations for s, _ in states), "seconds": round(seconds, 2),
             "sigma_n_min_bar": min((float(np.nanmin(s.sigma_n_bar)) for s, _ in states),
                                    default=float("nan")),
+            "branch_switches": sum(math.isfinite(s.branch_eigenvalue) for s, _ in states),
+            "viscous_walks": sum(s.viscous_walk for s, _ in states),
+            "relaxed_increments": sum(s.relaxation_steps > 0 for s, _ in states),
             "stopped": stopped}
+
+
+def row_name(mesh, row):
+    """A row's name in file names: mesh_theta_wall_phi_N_psi ("h-2_30_20full_40_5_0")."""
+    wall = row["wall"][0].replace(" ", "")
+    return (f"{mesh.replace('/', '-')}_{row['theta_w']:g}_{wall}_{row['phi']:g}_{row['N']}_"
+            f"{row['psi']:g}")
+
+
+def save_forces(folder, name, case, states):
+    """``folder/name.json``: {u1_bar: [N_bar of the 10 wall segments]} of every state
+    of a run (compression positive, per gamma z1^2), for comparing runs afterwards."""
+    if folder is None:
+        return
+    data = {repr(k): v.tolist() for k, v in segments(case, states).items()}
+    Path(folder).mkdir(parents=True, exist_ok=True)
+    (Path(folder) / f"{name}.json").write_text(json.dumps(data))
 
 
 def one_row(job):
     """Run one grid row; returns its CSV row as a dict."""
-    row, mesh, folder, half, solver = job
-    d = case_dict(row, solver)
+    row, mesh, folder, half, solver, forces, (u1_bar_max, steps) = job
+    d = case_dict(row, solver, u1_bar_max, steps)
     h = None
     if mesh == "gmsh":
         path = _gmsh_mesh(row, folder)
@@ -184,28 +206,21 @@ def one_row(job):
     case = case_from_dict(d)
     check_case(case)
     model, states, seconds, stopped = run_case(case, h)
+    save_forces(forces, row_name(mesh, row), case, states)
     out = {"mesh": mesh, "theta_w": row["theta_w"], "mu": case.wall_friction,
            "wall_law": case.wall_law, "phi": row["phi"], "N": row["N"], "psi": row["psi"],
            **run_columns(model, states, seconds, stopped),
            # increments that kept a contact set their re-solve did not settle
            "unsettled_increments": sum(not s.contact_settled for s, _ in states),
            # auto takes pardiso on the larger meshes where the fast extra is installed
-           "linear_solver": model.linear_solver_summary()["used"]}
-    if half and not stopped and hasattr(model, "viscosity"):
+           "linear_solver": model.solver.name}
+    if half and not stopped:
         change = half_viscosity_effect(case, model, segments(case, states))
         if "half_run_failed" in change:
             out["stopped"] = "the half-viscosity run: " + change["half_run_failed"]
         else:
             for key, column in _HALF.items():
                 out[column] = f"{change[key]:.3e}"
-    if half and not stopped and getattr(model, "cosserat_length", 0) > 0:
-        change = half_length_effect(case, model, segments(case, states))
-        if "half_run_failed" in change:
-            out["stopped"] = "the half-length run: " + change["half_run_failed"]
-        else:
-            for key in ("segment", "total", "envelope"):
-                out[f"half_length_{key}_over_peak_wall_force"] = \
-                    f"{change[f'{key}_change_over_peak_wall_force']:.3e}"
     return out
 
 
@@ -216,28 +231,38 @@ def read_rows(path):
 
 
 def summary_table(rows):
-    """The README's table: one line per mesh, from the grid CSV's rows."""
+    """The docs' table: one line per mesh, from the grid CSV's rows."""
     def num(r, k):
-        return float(r[k]) if r[k] not in ("", "nan") else float("nan")
+        return float(r[k]) if r.get(k) not in ("", "nan", None) else float("nan")
 
-    header = ("| mesh | rows | completed | triangles | increments (max) | cut-backs (max) | "
-              "seconds (max) | min sigma_n_bar | half viscosity: segment / peak wall force "
-              "(max) | segment / peak segment (max) | total / peak wall force (max) | segment "
-              "envelope / peak wall force (max) |")
-    out = [header, "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    header = ("| mesh | rows | completed | triangles | increments (max) | cut-backs (all) | "
+              "seconds (all / max) | min sigma_n_bar | branch switches / homotopy / relaxed "
+              "| half viscosity: segment / peak wall force (max) | rows within 1 % | "
+              "envelope / peak wall force (max) | total / peak wall force (max) |")
+    out = [header, "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for mesh in ("h", "h/2", "h/4", "gmsh"):
         rs = [r for r in rows if r["mesh"] == mesh]
         if not rs:
             continue
         tri = [int(r["triangles"]) for r in rs]
         done = sum(r["completed"] == "True" for r in rs)
-        half = [[num(r, c) for r in rs if r[c]] for c in _HALF.values()]
-        cells = [f"{100 * max(h):.2f} %" if h else "-" for h in half]
+        rec = " / ".join(str(sum(int(r[k]) for r in rs))
+                         for k in ("branch_switches", "viscous_walks", "relaxed_increments"))
+        half = [num(r, "half_segment_over_peak_wall_force") for r in rs
+                if r.get("half_segment_over_peak_wall_force")]
+        env = [num(r, "half_envelope_over_peak_wall_force") for r in rs
+               if r.get("half_envelope_over_peak_wall_force")]
+        tot = [num(r, "half_total_over_peak_wall_force") for r in rs
+               if r.get("half_total_over_peak_wall_force")]
+        cells = (f"{100 * max(half):.2f} % | {sum(h < 0.01 for h in half)} of {len(half)} | "
+                 f"{100 * max(env):.2f} % | {100 * max(tot):.2f} %" if half
+                 else "- | - | - | -")
+        seconds = [num(r, "seconds") for r in rs]
         out.append(f"| {mesh} | {len(rs)} | {done} | {min(tri)}-{max(tri)} | "
                    f"{max(int(r['increments']) for r in rs)} | "
-                   f"{max(int(r['cutbacks']) for r in rs)} | "
-                   f"{max(num(r, 'seconds') for r in rs):.0f} | "
-                   f"{min(num(r, 'sigma_n_min_bar') for r in rs):.1e} | " + " | ".join(cells) + " |")
+                   f"{sum(int(r['cutbacks']) for r in rs)} | "
+                   f"{sum(seconds):.0f} / {max(seconds):.0f} | "
+                   f"{min(num(r, 'sigma_n_min_bar') for r in rs):.1e} | {rec} | {cells} |")
     return "\n".join(out)
 
 
@@ -248,9 +273,16 @@ def main(argv=None):
     p.add_argument("--meshes", default="h",
                    help="h | all (h, h/2, h/4, gmsh) | a comma list of those")
     p.add_argument("--half", action="store_true",
-                   help=("also run with half the viscosity (and, with micro-rotations, "
-                         "half their length)"))
+                   help="also run with half the viscosity")
     p.add_argument("--jobs", type=int, default=1)
+    p.add_argument("--forces", metavar="DIR",
+                   help="also write each row's segment forces of every state to DIR/ROW.json")
+    p.add_argument("--first", type=int, default=None, metavar="N",
+                   help="only the first N rows of each mesh (a quick look)")
+    p.add_argument("--u1-bar-max", type=float, default=U1_BAR_MAX,
+                   help=f"the discharge's end (default {U1_BAR_MAX:g}, the grid's)")
+    p.add_argument("--steps", type=int, default=STEPS,
+                   help=f"its increments (default {STEPS}, the grid's)")
     p.add_argument("--solver", action="append", default=[], metavar="KEY=VALUE",
                    help="a [solver] setting for every row (default: none, as users run)")
     a = p.parse_args(argv)
@@ -265,8 +297,8 @@ def main(argv=None):
     with tempfile.TemporaryDirectory() as folder:
         meshes = ["h", "h/2", "h/4", "gmsh"] if a.meshes == "all" else a.meshes.split(",")
         for mesh in meshes:
-            for r in rows if mesh == "h" else half_fraction(rows):
-                jobs.append((r, mesh, folder, a.half, solver))
+            for r in (rows if mesh == "h" else half_fraction(rows))[:a.first]:
+                jobs.append((r, mesh, folder, a.half, solver, a.forces, (a.u1_bar_max, a.steps)))
         if "gmsh" in meshes:   # write the gmsh meshes once, before the pool
             for r in half_fraction(rows):
                 _gmsh_mesh(r, folder)

@@ -1,4 +1,4 @@
-"""The saw-tooth of the 2D wall pressure in steady discharge, measured (issue 15, part 3).
+"""The saw-tooth of the 2D wall pressure in steady discharge, measured.
 
 For each case, mesh and discharge viscosity (``[solver] viscosity_2d``), a 2D
 run filled and discharged to u1_bar = 60 in 60 increments, otherwise with
@@ -8,7 +8,7 @@ gamma z S_n / cos(theta_w) (Jenike/Sokolovskii, ``fem_hopper.theory.radial``:
 the exact rate-independent wall pressure of a fully plastic section):
 
 * ``ratio_min``, ``ratio_max``, ``ratio_median``, ``ratio_p5``, ``ratio_p95``
-  over all those states and points (issue 15's "pointwise spread");
+  over all those states and points (the pointwise spread);
 * ``roughness``: the median over the states of max |second difference| of
   sigma_n over its maximum in the window (0 for a linear profile);
 * ``change_to_finer``: the largest difference of the ratio profile from the
@@ -17,7 +17,7 @@ the exact rate-independent wall pressure of a fully plastic section):
   the pointwise profile converges under refinement;
 * with ``--half``: the same run with half the viscosity, and the largest change
   of a wall segment force and of the total over the peak wall force
-  (``fem_hopper.regularisation.half_viscosity_effect``, the 1 % criterion of issue 15).
+  (``fem_hopper.checks.half_viscosity_effect``).
 
     python verification/sawtooth.py --jobs 2 --half --out verification/sawtooth.csv
     python verification/sawtooth.py --table verification/sawtooth.csv
@@ -38,10 +38,10 @@ import grid_2d
 import numpy as np
 
 from fem_hopper.case import case_from_dict
-from fem_hopper.regularisation import half_viscosity_effect
+from fem_hopper.checks import half_viscosity_effect
 from fem_hopper.theory.radial import radial_field
 
-# (theta_w, mu, phi, N, psi): session 6's steady-discharge case, with psi = 10
+# (theta_w, mu, phi, N, psi): a steady-discharge case, with psi = 10
 # beside it, the verify check 8's second case and the compare example's hopper
 CASES = ((15.0, 30.0, 40.0, 5, 0.0), (15.0, 30.0, 40.0, 5, 10.0), (30.0, 30.0, 40.0, 5, 0.0),
          (30.0, 20.0, 30.0, 5, 0.0))
@@ -161,7 +161,7 @@ def table(rows):
 
 
 def sweep_parser(description, meshes):
-    """The arguments this sweep shares with verification/cosserat.py's."""
+    """The arguments of the sweep."""
     p = argparse.ArgumentParser(description=description)
     p.add_argument("--out", help="CSV file to write")
     p.add_argument("--table", metavar="CSV", help="print the docs' table of a CSV")

@@ -1,10 +1,9 @@
 """Does the 2D wedge run to the end by default on cases nobody tuned it on?
 
 The robustness grid (``grid_2d.py``) has two levels per factor, normalised units
-(E = gamma = z1 = 1), c = 0, no surcharge and u1_bar to 60 in 60 increments; the
-driver's fixes of sessions 7-16 were made on its rows. This script draws cases
-from a seeded generator over wide ranges instead, in SI units, and runs each as a
-user would: ``[model] kind = "2d"`` and the wall law, no ``[solver]`` keys.
+(E = gamma = z1 = 1), c = 0 and u1_bar to 60 in 60 increments. This script draws
+cases from a seeded generator over wide ranges instead, in SI units, and runs each
+as a user would: ``[model] kind = "2d"`` and the wall law, no ``[solver]`` keys.
 
 * theta_w 10-35 deg; phi 25-45 deg; psi 0 in one case of three (isochoric flow, where
   the grid's hard rows are), else 0 to min(15, phi - 20) deg; N = z2/z1 3-16;
@@ -20,14 +19,17 @@ user would: ``[model] kind = "2d"`` and the wall law, no ``[solver]`` keys.
 
 For each case: whether it completed, how far it got, increments, cut-backs, Newton
 iterations, seconds, the lowest wall pressure over gamma z1 (the wall never pulls:
->= -1e-3, the regularising cohesion) and, with ``--half``, issue 15's measure: the
-run with half the discharge viscosity and its control with 1 % more
-(``fem_hopper.regularisation.half_viscosity_effect``), their largest segment change
-over the peak wall force and the noise ratio, for each case whose first run took at
-most ``--half-within`` seconds (600; ``half_note`` says where they were not run).
+>= -1e-3, the regularising cohesion), the increments the solver's recoveries
+reached and, with ``--half``, what ``fem-hopper run --check-regularisation``
+measures: the run with half the discharge viscosity and the two noise controls (1 %
+more viscosity, twice the discharge increments), their changes of a segment force
+and of its envelope over the peak wall force, the noise ratio, and whether the
+half change is within the run's own branch noise, for each case whose first run
+took at most ``--half-within`` seconds (600; ``half_note`` says where they were not
+run).
 
     python verification/untuned_2d.py --cases 24 --seed 17 --half --jobs 2 \\
-        --out verification/untuned_2d.csv     # about 1.5 h on this machine
+        --out verification/untuned_2d.csv
     python verification/untuned_2d.py --table verification/untuned_2d.csv
 
 Compression positive; wall forces normalised by gamma z1^2.
@@ -45,15 +47,18 @@ import grid_2d
 import numpy as np
 
 from fem_hopper.case import case_from_dict
-from fem_hopper.regularisation import half_viscosity_effect
+from fem_hopper.checks import half_viscosity_effect, increments_control
 from fem_hopper.run import check_case
 
 COLUMNS = ("case", "theta_w", "mu", "wall_law", "phi", "psi", "N", "E", "nu", "gamma", "z1",
            "c", "u1_bar_max", "discharge_steps", "filling_steps", "h",
            "triangles", "completed", "u1_bar_reached", "increments", "cutbacks", "iterations",
-           "seconds", "sigma_n_min_bar", "stopped", "half_segment_over_peak_wall_force",
-           "half_total_over_peak_wall_force", "control_segment_over_peak_wall_force",
-           "noise_ratio", "half_note")
+           "seconds", "sigma_n_min_bar", "branch_switches", "viscous_walks",
+           "relaxed_increments", "stopped", "half_segment_over_peak_wall_force",
+           "half_total_over_peak_wall_force", "half_envelope_over_peak_wall_force",
+           "control_segment_over_peak_wall_force", "control_envelope_over_peak_wall_force",
+           "steps2_segment_over_peak_wall_force", "steps2_envelope_over_peak_wall_force",
+           "noise_ratio", "within_branch_noise", "half_note")
 DEFAULT_SIZE_PER_HEIGHT = 1 / 24   # the model's default element size, (z2 - z1)/24
 
 
@@ -90,11 +95,12 @@ def draw(rng, index):
 
 def one_case(job):
     """Run one drawn case; returns its CSV row as a dict."""
-    index, d, h, half_within = job
+    index, d, h, half_within, forces = job
     case = case_from_dict(d)
     check_case(case)
     print(f"case {index}: started", file=sys.stderr, flush=True)
     model, states, seconds, stopped = grid_2d.run_case(case, h)
+    grid_2d.save_forces(forces, f"untuned_{index}", case, states)
     out = {"case": index, "theta_w": case.theta_w, "mu": case.wall_friction,
            "wall_law": case.wall_law, "phi": case.phi, "psi": case.psi,
            "N": case.z2 / case.z1, "E": case.E, "nu": case.nu, "gamma": case.gamma,
@@ -105,55 +111,81 @@ def one_case(job):
     if half_within is not None and not stopped and seconds > half_within:
         out["half_note"] = f"not run: the run took {seconds:.0f} s > {half_within:g} s"
     elif half_within is not None and not stopped:
-        change = half_viscosity_effect(case, model, grid_2d.segments(case, states),
-                                       control=True)
-        if "half_run_failed" in change:
-            out["stopped"] = "the half-viscosity run: " + change["half_run_failed"]
-        else:
-            out["half_segment_over_peak_wall_force"] = \
-                f"{change['segment_change_over_peak_wall_force']:.3e}"
-            out["half_total_over_peak_wall_force"] = \
-                f"{change['total_change_over_peak_wall_force']:.3e}"
-            control = change["control"]
-            if "run_failed" in control:
-                out["stopped"] = "the control run: " + control["run_failed"]
-            else:
-                out["control_segment_over_peak_wall_force"] = \
-                    f"{control['segment_change_over_peak_wall_force']:.3e}"
-                out["noise_ratio"] = f"{change['noise_ratio']:.3g}"
+        out.update(_half_columns(case, model, grid_2d.segments(case, states)))
     return out
 
 
-def jobs(cases, seed, half_within=None):
+def _half_columns(case, model, forces):
+    """The half-viscosity run and the two noise controls of --check-regularisation,
+    as CSV columns (``stopped`` where one of them stopped)."""
+    finer = increments_control(case, model, forces)
+    change = half_viscosity_effect(case, model, forces, control=True, increments=finer)
+    if "half_run_failed" in change:
+        return {"stopped": "the half-viscosity run: " + change["half_run_failed"]}
+    out = {}
+    for key in ("segment", "total", "envelope"):
+        out[f"half_{key}_over_peak_wall_force"] = \
+            f"{change[f'{key}_change_over_peak_wall_force']:.3e}"
+    for name, run in (("control", change["control"]), ("steps2", finer)):
+        if "run_failed" in run:
+            out["stopped"] = f"the {name} run: {run['run_failed']}"
+            return out
+        for key in ("segment", "envelope"):
+            out[f"{name}_{key}_over_peak_wall_force"] = \
+                f"{run[f'{key}_change_over_peak_wall_force']:.3e}"
+    out["noise_ratio"] = f"{change['noise_ratio']:.3g}"
+    out["within_branch_noise"] = change["within_branch_noise"]
+    return out
+
+
+def jobs(cases, seed, half_within=None, forces=None, discharge=None):
     """The drawn cases as jobs; ``half_within`` (seconds, None: no half runs) bounds
-    the first run's time for which the half-viscosity run and its control follow."""
+    the first run's time for which the half-viscosity run and its control follow;
+    ``forces`` a folder for each run's segment forces (grid_2d.save_forces);
+    ``discharge`` (u1_bar_max, steps) replaces every case's own (a quick look)."""
     rng = np.random.default_rng(seed)
-    return [(i, *draw(rng, i), half_within) for i in range(cases)]
+    out = []
+    for i in range(cases):
+        d, h = draw(rng, i)
+        if discharge is not None:
+            d = dict(d, discharge={"u1_bar_max": discharge[0], "steps": discharge[1],
+                                   "record": [discharge[0]]})
+        out.append((i, d, h, half_within, forces))
+    return out
 
 
 def summary_table(rows):
-    """The README's lines: what completed, and the half-viscosity measure."""
+    """The docs' table: what completed, what the solver needed, and the half-viscosity
+    change against each case's own branch noise."""
     def num(r, k):
         return float(r[k]) if r.get(k) not in ("", None, "nan") else float("nan")
 
     done = [r for r in rows if r["completed"] == "True"]
-    half = [num(r, "half_segment_over_peak_wall_force") for r in rows
-            if r.get("half_segment_over_peak_wall_force")]
-    noisy = [r for r in rows if r.get("control_segment_over_peak_wall_force")
-             and num(r, "control_segment_over_peak_wall_force") >= 0.01]
+    half = [r for r in rows if r.get("half_segment_over_peak_wall_force")]
+    over = [r for r in half if num(r, "half_segment_over_peak_wall_force") >= 0.01]
+    noisy = [r for r in over if max(num(r, "control_segment_over_peak_wall_force"),
+                                    num(r, "steps2_segment_over_peak_wall_force")) >= 0.01]
     tri = [int(r["triangles"]) for r in rows]
-    header = ("| cases | completed | triangles | increments (max) | cut-backs (max) | "
-              "seconds (max) | min sigma_n_bar | half viscosity: segment / peak wall force "
-              "(max) | rows within 1 % | rows whose 1 % control alone moves a segment 1 % |")
-    lines = [header, "|---|---|---|---|---|---|---|---|---|---|",
-             f"| {len(rows)} | {len(done)} | {min(tri)}-{max(tri)} | "
-             f"{max(int(r['increments']) for r in rows)} | "
-             f"{max(int(r['cutbacks']) for r in rows)} | "
-             f"{max(num(r, 'seconds') for r in rows):.0f} | "
-             f"{min(num(r, 'sigma_n_min_bar') for r in rows):.1e} | "
-             + (f"{100 * max(half):.2f} % | {sum(x < 0.01 for x in half)} of {len(half)} | "
-                f"{len(noisy)} |" if half else "- | - | - |")]
-    return "\n".join(lines)
+    seconds = [num(r, "seconds") for r in rows]
+    rec = " / ".join(str(sum(int(r[k]) for r in rows))
+                     for k in ("branch_switches", "viscous_walks", "relaxed_increments"))
+    header = ("| cases | completed | triangles | increments (max) | cut-backs (all) | "
+              "seconds (all / max) | min sigma_n_bar | branch switches / homotopy / relaxed "
+              "| half viscosity: segment / peak wall force (max) | cases within 1 % | "
+              "within the case's own branch noise | above 1 % with the noise above 1 % too |")
+    line = (f"| {len(rows)} | {len(done)} | {min(tri)}-{max(tri)} | "
+            f"{max(int(r['increments']) for r in rows)} | "
+            f"{sum(int(r['cutbacks']) for r in rows)} | "
+            f"{sum(seconds):.0f} / {max(seconds):.0f} | "
+            f"{min(num(r, 'sigma_n_min_bar') for r in rows):.1e} | {rec} | ")
+    if half:
+        line += (f"{100 * max(num(r, 'half_segment_over_peak_wall_force') for r in half):.2f}"
+                 f" % | {len(half) - len(over)} of {len(half)} | "
+                 f"{sum(r.get('within_branch_noise') == 'True' for r in half)} of {len(half)} | "
+                 f"{len(noisy)} of {len(over)} |")
+    else:
+        line += "- | - | - | - |"
+    return "\n".join([header, "|" + "---|" * 12, line])
 
 
 def main(argv=None):
@@ -168,19 +200,29 @@ def main(argv=None):
                    help=("with --half, only after a first run of at most this many seconds "
                          "(default 600: the half run and the control take about as long)"))
     p.add_argument("--jobs", type=int, default=1)
+    p.add_argument("--forces", metavar="DIR",
+                   help="also write each case's segment forces of every state to DIR")
+    p.add_argument("--discharge", metavar="U1_BAR_MAX,STEPS",
+                   help="discharge every case to U1_BAR_MAX in STEPS increments instead of "
+                        "its own (a quick look; the record uses each case's own)")
     a = p.parse_args(argv)
     if a.table:
         print(summary_table(grid_2d.read_rows(a.table)))
         return
     if not a.out:
         p.error("--out CSV is needed to run the cases")
+    discharge = None
+    if a.discharge:
+        u1, steps = a.discharge.split(",")
+        discharge = (float(u1), int(steps))
     done = []
     with open(a.out, "w", newline="") as f, ProcessPoolExecutor(a.jobs) as pool:
         w = csv.DictWriter(f, COLUMNS)
         w.writeheader()
         # each row as it ends, so a stopped study keeps the finished cases
         futures = [pool.submit(one_case, j)
-                   for j in jobs(a.cases, a.seed, a.half_within if a.half else None)]
+                   for j in jobs(a.cases, a.seed, a.half_within if a.half else None,
+                                 a.forces, discharge)]
         for future in as_completed(futures):
             out = future.result()
             done.append(out)

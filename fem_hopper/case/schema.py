@@ -117,14 +117,9 @@ SCHEMA = {
         "viscosity_2d": ("number", None, _nonneg(),
                          ("2D: Duvaut-Lions relaxation length [u1_bar] in discharge; "
                           "default 0.004, 0 = rate independent")),
-        "cosserat_length_2d": ("number", 0.0, _nonneg(),
-                               ("2D: internal length l [z1] of micro-rotations (a "
-                                "Cosserat continuum, skew stress bounded by the shear "
-                                "strength, acting in discharge: shear bands l wide, not "
-                                "one element); 0 = the classical continuum")),
         "linear_solver": ("string", "auto", None,
                           ("2D: auto | superlu | pardiso (the optional fast extra); auto "
-                           "takes pardiso where installed for 20000 unknowns or more")),
+                           "takes pardiso where installed for 1000 unknowns or more")),
         "solver_threads": ("integer", 1, _at_least(1), "2D: threads of the pardiso solver"),
     },
 }

@@ -87,7 +87,6 @@ class Case:
     apex_stiffness: float | None = None
     cohesion_2d: float | None = None
     viscosity_2d: float | None = None
-    cosserat_length_2d: float = 0.0
     source: str = field(default="<dict>", compare=False)
     # the parsed input as given, echoed into summary.json and nothing else
     raw: dict = field(default_factory=dict, compare=False, repr=False)
@@ -254,7 +253,7 @@ def case_from_dict(data: dict, source: str = "<dict>", base_dir=None) -> Case:
         max_cutbacks=s["max_cutbacks"], linear_solver=s["linear_solver"],
         solver_threads=s["solver_threads"], apex_stiffness=_float_or_none(s["apex_stiffness"]),
         cohesion_2d=_float_or_none(s["cohesion_2d"]), viscosity_2d=_float_or_none(s["viscosity_2d"]),
-        cosserat_length_2d=float(s["cosserat_length_2d"]), source=source, raw=data)
+        source=source, raw=data)
 
 
 def _cross_checks(source, h, m, d, mo, base_dir):

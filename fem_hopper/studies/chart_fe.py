@@ -17,7 +17,7 @@ The same metrics as the theory's chart point, read off the FE's own states: the
   the max over z of each state's sigma_n;
 * ``u1_bar_switch`` is where the yield gap k sigma_z - sigma_x, extrapolated to
   the outlet, reaches zero, extrapolated from the last two increments before
-  the outlet zone turns passive (:mod:`fem_hopper.estimators`; the metrics are :class:`fem_hopper.fe_key_results.FEKeyResults`).
+  the outlet zone turns passive (:mod:`fem_hopper.post.estimators`; the metrics are :class:`fem_hopper.post.key_results.FEKeyResults`).
 
 Where the theory is valid, it only sets the schedule's end: the discharge runs
 to 1.2 times its fully passive u1_bar (elsewhere to ``U1_BAR_DEFAULT``), in
@@ -32,7 +32,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import CaseError, SolverError, TheoryInvalidError
-from ..fe_key_results import FEKeyResults
+from ..post.key_results import FEKeyResults
 from ..run import run
 from ..theory.slice_theory import SliceTheory
 from .grid import AXES, case_of, en_discharge_max

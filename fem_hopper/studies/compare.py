@@ -2,7 +2,7 @@
 
 Writes ``comparison.csv`` (z_bar and sigma_n_bar of each model at each recorded
 state, on a common grid), ``comparison_wall_forces.csv`` (each model's segment
-wall forces, :mod:`fem_hopper.wall_forces`), ``compare_NNNN.png`` (the three wall
+wall forces, :mod:`fem_hopper.post.wall_forces`), ``compare_NNNN.png`` (the three wall
 pressures per state), one folder per model (``theory/``, ``1d/``, ``2d/``: what
 ``fem-hopper run`` writes for it, summary.json included), and ``comparison.md``:
 the differences (max, and at the peak) and how far the 2D stress departs from depending on z alone (the spread of sigma_z across
@@ -23,14 +23,14 @@ import numpy as np
 
 from ..case import Case, with_overrides
 from ..errors import CaseError
-from ..plots import plot_compare
-from ..progress import Progress
+from ..output.plots import plot_compare
+from ..output.progress import Progress
+from ..post.wall_forces import segment_means, wall_forces
 from ..run import planned_increments
 from ..session import run_to_folder
 from ..theory.radial import radial_field
 from ..theory.slice_theory import SliceTheory
-from ..wall_forces import segment_means, wall_forces
-from ..wedge import WedgeFE
+from ..wedge.model import WedgeFE
 from . import compare_mesh
 from .compare_report import (
     MODELS,
@@ -134,7 +134,7 @@ def run_compare(case: Case, out, quiet: bool = True, check_mesh: bool = False) -
     """Run the three models and write the comparison into ``out``; returns the table rows.
 
     Progress of each model's run on stderr unless ``quiet``
-    (:class:`fem_hopper.progress.Progress`). With ``check_mesh`` the 2D model runs
+    (:class:`fem_hopper.output.progress.Progress`). With ``check_mesh`` the 2D model runs
     again on its mesh refined once (``2d_refined/``, :mod:`.compare_mesh`)."""
     out = Path(out)
     res = {m: _recorded(case, m, out / m, quiet) for m in MODELS}

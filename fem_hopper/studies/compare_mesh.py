@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..wall_forces import wall_forces
+from ..post.wall_forces import wall_forces
 
 # refinements of the 2D run's mesh (each splits every triangle into four)
 REFINE = 1

@@ -162,8 +162,8 @@ def settings_2d(summary: dict) -> str:
         return ""
     source = "generated" if mesh["source"] == "generated" else f"`{mesh['source']}`"
     return (f" The 2D run: {mesh['triangles']} triangles ({source} mesh), discharge "
-            f"viscosity_2d = {reg.get('viscosity_2d', 0):g} ({reg.get('viscosity_2d_source')}),"
-            f" {reg.get('continuum', 'classical')} continuum (`2d/summary.json`).")
+            f"viscosity_2d = {reg.get('viscosity_2d', 0):g} ({reg.get('viscosity_2d_source')})"
+            " (`2d/summary.json`).")
 
 
 def write_md(case, out, table, failures, corner, switches=(), verdict=(), mesh_rows=None,

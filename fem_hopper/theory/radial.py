@@ -90,7 +90,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 GEOMETRIES = ("wedge", "cone")
 STEPS = 200
@@ -326,6 +325,10 @@ def cone_limit(wall_friction: float, phi: float, s0: float = 1e-9,
     which resolves the thin layer at the axis, and theta_c is where chi = omega
     on that trajectory. nan if chi never reaches omega before 89.9 deg.
     """
+    # SciPy's integrators cost half a second to import, and the wedge field and
+    # ``fem-hopper check`` need none of them: only this cross-check of the cone
+    from scipy.integrate import solve_ivp
+
     A = math.sin(math.radians(phi))
     om = wall_angle(wall_friction, phi)
 

@@ -19,15 +19,20 @@ import numpy as np
 from skfem import ElementTriP2, ElementVector, FacetBasis, LinearForm, MeshTri
 
 from ..case import case_from_dict
-from ..errors import DivergedError
 from ..material.mohr_coulomb import MohrCoulomb
-from ..newton import Newton, sparse_correction
 from ..run import model_for, run
+from ..solver.newton import Newton, sparse_correction
+from ..solver.protocol import Evaluation
 from ..wedge.assembly import XX, ZZ, PlaneStrainFE
 from .common import observed_order
 from .rows import Recorder
 
 ELASTIC = MohrCoulomb(1.0, 0.3, 30.0, 0.0, 0.0)
+# the footings are driven in fixed steps with no cut-back, into their limit load
+# where the tangent is nearly singular: Newton with six line-search tries and no
+# stall test (the driver's impatient Newton stops the phi = 30 footing at its third
+# step, on a plateau of residual 0.1 that the longer search leaves)
+PATIENT = {"line_search": 6, "stall": False}
 
 
 def square(n, distort=0.0):
@@ -63,16 +68,21 @@ class _Dirichlet:
 
     def evaluate(self, u, state, load):
         R, K, trial = self.fe.evaluate(u, state, 0.0)
-        return R - load * self.weight, K, trial
+        R = R - load * self.weight
+        return Evaluation(R, K, trial, R[self.free])
 
-    def correction(self, K, R, dwb):
-        return sparse_correction(K, R, self.free, self.prescribed_dofs, dwb)
-
-    def equations(self, R):
-        return R[self.free]
+    def correction(self, ev, dwb):
+        return sparse_correction(ev.tangent, ev.residual, self.free, self.prescribed_dofs, dwb)
 
     def prescribed(self, u1):
         return self.offset + u1 * self.coef
+
+
+def _solved(result):
+    """(u, trial) of a converged solve; a check whose reference solve fails stops."""
+    if not result.converged:
+        raise RuntimeError(f"the check's Newton solve failed: {result.reason}")
+    return result.w, result.trial
 
 
 def patch_test():
@@ -83,8 +93,8 @@ def patch_test():
     exact = np.where(np.arange(fe.ndofs) % 2 == 0, (A @ x)[0], (A @ x)[1])
     bnd = fe.basis.get_dofs().flatten()
     model = _Dirichlet(fe, bnd, exact[bnd], np.zeros(fe.ndofs))
-    u, trial, *_ = Newton(model, 1e-12, 5).solve(np.zeros(fe.ndofs), fe.initial_state(),
-                                                 0.0, 1.0)
+    u, trial = _solved(Newton(model, 1e-12, 5).solve(np.zeros(fe.ndofs), fe.initial_state(),
+                                                     0.0, 1.0))
     sig = trial["sigma"]
     return float(np.abs(u - exact).max() / np.abs(exact).max()), \
         float(np.abs(sig - sig.mean(axis=0)).max() / np.abs(sig).max())
@@ -105,8 +115,8 @@ def manufactured(n):
     f = fe.body_force(body)
     bnd = fe.basis.get_dofs().flatten()
     model = _Dirichlet(fe, bnd, np.zeros(bnd.size), f)
-    u, trial, *_ = Newton(model, 1e-12, 5).solve(np.zeros(fe.ndofs), fe.initial_state(),
-                                                 1.0, 0.0)
+    u, trial = _solved(Newton(model, 1e-12, 5).solve(np.zeros(fe.ndofs), fe.initial_state(),
+                                                     1.0, 0.0))
     xq, zq = fe.xq
     uq = np.einsum("ceqi,ei->ceq", fe._V, u[fe.dofs])
     ux, uz = u_exact(xq, zq)
@@ -150,9 +160,9 @@ def compression(mat, p0=1.0, n=3):
     # first the isotropic state (lateral pressure and the matching platen strain),
     # then the platen pushed well past yield
     for u1 in np.r_[e_iso, np.linspace(e_iso, e_iso + 10 * p0 / mat.E, 21)[1:]]:
-        u, trial, *_ = newton.solve(u, state, 1.0, u1)
+        u, trial = _solved(newton.solve(u, state, 1.0, u1))
         state = fe.commit(trial, u1)
-    R, _, _ = model.evaluate(u, state, 1.0)
+    R = model.evaluate(u, state, 1.0).residual
     return trial["sigma"], float(-R[top].sum())
 
 
@@ -224,7 +234,7 @@ def _frictional_footing(rec, quick):
     rec.notes.append("Prandtl-Reissner footing with psi = 0 (non-associated), 16 x 11: "
                      + ("plain Newton fails in the first footing increment (d = "
                         f"{0.05 / 12:.2g} b), the non-associated start failure that the wedge "
-                        "model's start detour works around" if not out else
+                        "model's viscosity homotopy works around" if not out else
                         f"q/q0 = {out[-1][1]:.4g} at d = {out[-1][0]:.3g} b"))
 
 
@@ -263,12 +273,12 @@ def prandtl(nx=32, nz=22, target=0.1, steps=20):
     foot = component_dofs(fe, 1, lambda x, z: np.isclose(z, 0.0) & (x <= 1.0 + 1e-9))
     dofs = np.unique(np.r_[sides, bottom, foot])
     model = _Dirichlet(fe, dofs, np.where(np.isin(dofs, foot), -1.0, 0.0), np.zeros(fe.ndofs))
-    newton = Newton(model, 1e-10, 40)
+    newton = Newton(model, 1e-10, 40, **PATIENT)
     u, state, out = np.zeros(fe.ndofs), fe.initial_state(), []
     for d in np.linspace(0, target, steps + 1)[1:]:
-        u, trial, *_ = newton.solve(u, state, 0.0, d)
+        u, trial = _solved(newton.solve(u, state, 0.0, d))
         state = fe.commit(trial, d)
-        R, _, _ = model.evaluate(u, state, 0.0)
+        R = model.evaluate(u, state, 0.0).residual
         out.append((float(d), float(-R[foot].sum()) / c))   # half footing of b = 1
     return out
 
@@ -313,22 +323,22 @@ def prandtl_reissner(nx=32, nz=22, phi=30.0, psi=None, c=1e-3, target=0.05, step
     newton = Newton(_Dirichlet(fe, fixed, np.zeros(fixed.size), everywhere), 1e-10, 40)
     u, state = np.zeros(fe.ndofs), fe.initial_state()
     for load in (0.25, 0.5, 0.75, 1.0):
-        u, trial, *_ = newton.solve(u, state, load, 0.0)
+        u, trial = _solved(newton.solve(u, state, load, 0.0))
         state = fe.commit(trial, 0.0)
     dofs = np.unique(np.r_[fixed, foot])
     model = _Dirichlet(fe, dofs, np.where(np.isin(dofs, foot), -1.0, 0.0), beside,
                        offset=u[dofs])
-    newton = Newton(model, 1e-10, 60)
+    newton = Newton(model, 1e-10, 60, **PATIENT)
     nq = bearing_factor(phi)
     reference = nq + (nq - 1) / math.tan(math.radians(phi)) * c
     out = []
     for d in np.linspace(0, target, steps + 1)[1:]:
-        try:
-            u, trial, *_ = newton.solve(u, state, 1.0, d)
-        except DivergedError:
+        result = newton.solve(u, state, 1.0, d)
+        if not result.converged:
             break
+        u, trial = result.w, result.trial
         state = fe.commit(trial, d)
-        R, _, _ = model.evaluate(u, state, 1.0)
+        R = model.evaluate(u, state, 1.0).residual
         out.append((float(d), float(-R[foot].sum())))   # half footing of b = 1
     return out, reference
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..estimators import u1_first_passive
+from ..post.estimators import u1_first_passive
 from ..theory.model import key_results
 from ..theory.slice_theory import SliceTheory
 from .common import fe_run, observed_order, paper_case, profile_errors

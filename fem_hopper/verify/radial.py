@@ -30,10 +30,10 @@ from scipy.integrate import simpson
 from scipy.optimize import brentq
 
 from ..case import case_from_dict
+from ..post.wall_forces import segment_forces
 from ..run import model_for, run
 from ..studies.compare import plastic_fraction_in
 from ..theory.radial import closed_form_cone_limit, cone_limit, radial_field
-from ..wall_forces import segment_forces
 from .common import observed_order
 from .rows import Recorder
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import math
 
-from ..output import strict_json
+from ..output.writer import strict_json
 
 ASSUMPTIONS = """\
 * Parameter sets of the paper: nu = 1/3, wall friction mu = 30 deg, theta_w = 15

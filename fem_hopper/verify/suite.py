@@ -15,7 +15,7 @@ import time
 from importlib import resources
 from pathlib import Path
 
-from ..progress import Bar
+from ..output.progress import Bar
 from . import figures
 from .common import PAPER_CASES, QUICK_CASES
 from .constitutive import check_constitutive

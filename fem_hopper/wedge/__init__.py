@@ -1,24 +1,21 @@
-"""The 2D plane-strain wedge model: mesh, assembly, wall conditions, States.
+"""The 2D plane-strain wedge model: one composed model and its parts.
 
 Lives here: the triangular wedge mesh generator and reader (:mod:`.mesh`), the
-plane-strain P2 assembly with the tensor return map (:mod:`.assembly`), the
-optional micro-rotations that give it an internal length (:mod:`.cosserat`), the
-wedge model that answers the Newton driver (:mod:`.model`: constraints, outlet,
-what it refuses), its regularisations and start detour (:mod:`.regularised`), its
-walls (:mod:`.walls`: friction, unilateral contact, the wall pressure), its linear
-solves (:mod:`.linear`: the reduced tangent on a fixed pattern, SuperLU, and MKL
-Pardiso from the optional ``fast`` extra), what it reports of a converged state
-(:mod:`.states`) and its branch switch at bifurcations (:mod:`.branch`).
-Normalised units, compression positive.
+plane-strain P2 assembly with the tensor return map (:mod:`.assembly`), the dofs
+and their constraints (:mod:`.dofs`), the wall friction folded into the wall rows
+(:mod:`.walls`), the unilateral wall contact decided in every Newton iteration
+(:mod:`.contact`), the regularised material at each load (:mod:`.regularisation`),
+the linear solves of the reduced system (:mod:`.linear`: a fixed-pattern
+reduction, SuperLU, and MKL Pardiso from the optional ``fast`` extra), the States
+and fields of a converged state (:mod:`.states`), the tangent's critical modes
+for a branch switch (:mod:`.branch`) and the model that composes them
+(:mod:`.model`), and what the model refuses in a case (:mod:`.refusals`, with
+the light probe for the optional Pardiso, :mod:`.pardiso`). Normalised units,
+compression positive. Import from the modules themselves: the package does not
+load them, so that the refusals are read without the assembly.
 
 May import: :mod:`fem_hopper.errors`, :mod:`fem_hopper.state`,
-:mod:`fem_hopper.case`, :mod:`fem_hopper.material`; never the driver (it hands
-the driver values, it does not call it), the theory or the writers.
+:mod:`fem_hopper.case`, :mod:`fem_hopper.material`, :mod:`fem_hopper.solver`
+(its protocol and recoveries); never the driver's callers, the theory or the
+writers.
 """
-
-from .assembly import PlaneStrainFE
-from .mesh import wedge_mesh, wedge_mesh_for_case, write_mesh
-from .model import WedgeFE, check_case, load_mesh
-
-__all__ = ["PlaneStrainFE", "WedgeFE", "check_case", "load_mesh", "wedge_mesh",
-           "wedge_mesh_for_case", "write_mesh"]

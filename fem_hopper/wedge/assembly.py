@@ -31,7 +31,6 @@ from ..material.mohr_coulomb_tensor import (
     initial_state_tensor,
     return_map_tensor,
 )
-from .cosserat import couple_arrays, couple_moduli, couple_state, couple_update, element_pattern
 
 INTORDER = 2  # three-point rule: exact for the P2 stiffness on straight triangles
 XX, YY, ZZ = 0, 1, 2  # tensor axes (x, y, z); y is the plane-strain direction
@@ -40,64 +39,25 @@ XX, YY, ZZ = 0, 1, 2  # tensor axes (x, y, z); y is the plane-strain direction
 class PlaneStrainFE:
     """Vector P2 plane strain on a skfem MeshTri whose coordinates are (x, z)."""
 
-    # whether the last evaluation held the micro-rotations (no equations for them)
-    rotations_held = False
-
     def __init__(self, mesh, material, plasticity=True):
         self.mesh = mesh
         self.material = material
         self.plasticity = plasticity
         self.update = return_map_tensor if plasticity else elastic_update_tensor
         self.basis = Basis(mesh, ElementVector(ElementTriP2()), intorder=INTORDER)
-        # optional micro-rotations (add_micro_rotations): their basis and the
-        # element arrays of their generalised strains
-        self.rotation_basis, self._Bc = None, None
         self._element_arrays()
+        self._proj = None
 
     @property
     def ndofs(self):
-        extra = 0 if self.rotation_basis is None else self.rotation_basis.N
-        return self.basis.N + extra
-
-    def add_micro_rotations(self, length):
-        """Append a micro-rotation field (scalar P2 dofs after the displacements) with
-        the bounded Cosserat stresses of internal length ``length`` (mesh units),
-        :mod:`fem_hopper.wedge.cosserat`; the tangent's pattern is rebuilt once."""
-        b = self.basis
-        wb = Basis(self.mesh, ElementTriP2(), quadrature=(b.X, b.W))
-        n_u = b.N
-        cdofs = np.hstack([self.dofs, n_u + wb.element_dofs.T])
-        pattern = element_pattern(cdofs, n_u + wb.N)
-        old = self._csr.tocoo()
-        moved = np.empty(old.nnz, dtype=int)
-        moved[old.data.astype(int)] = np.asarray(pattern[old.row, old.col]).ravel()
-        self._slot = moved[self._slot]
-        k = cdofs.shape[1]
-        self._cslot = np.asarray(pattern[np.repeat(cdofs, k, axis=1).ravel(),
-                                         np.tile(cdofs, (1, k)).ravel()]).ravel().astype(int)
-        self._csr, self.rotation_basis, self._cdofs = pattern, wb, cdofs
-        ne, nq = self.dx.shape
-        self._Bc = couple_arrays(b, wb)                                     # (e, q, 3, 18)
-        self._BcW = (self._Bc * self.dx[..., None, None]).reshape(ne, -1, k).transpose(0, 2, 1)
-        self._B18 = np.concatenate([self.B, np.zeros((ne, nq, 3, k - self.B.shape[-1]))],
-                                   axis=-1)
-        self.set_micro_rotation_length(length)
-        self.weight = np.concatenate([self.weight, np.zeros(wb.N)])
-
-    def set_micro_rotation_length(self, length):
-        """Another internal length for the micro-rotations already added (the
-        pattern and arrays stay; only the moduli change)."""
-        self._couple = couple_moduli(self.material.G, length)
+        return self.basis.N
 
     def initial_state(self):
-        state = initial_state_tensor(self.nqp)
-        if self.rotation_basis is not None:
-            state["couple_p"] = np.zeros((self.nqp, 3))
-        return state
+        return initial_state_tensor(self.nqp)
 
     def commit(self, trial, u1):
         """The material state the next increment starts from (rate independent)."""
-        return {"eps_p": trial["eps_p"], "region": trial["region"], **couple_state(trial)}
+        return {"eps_p": trial["eps_p"], "region": trial["region"]}
 
     def _element_arrays(self):
         """B: compression-positive (eps_xx, eps_zz, gamma_xz) per local dof, and dx."""
@@ -138,24 +98,19 @@ class PlaneStrainFE:
         return eps
 
     def internal_force(self, sig):
-        """Assembled integral sigma : eps(v) for quadrature-point stress tensors (n, 3, 3)
-        (the symmetric stress only: an evaluation's whole internal force, with any
-        micro-rotation terms, is its trial's ``force``)."""
+        """Assembled integral sigma : eps(v) for quadrature-point stress tensors (n, 3, 3)."""
         ne, nq = self.dx.shape
         s = np.stack([sig[:, XX, XX], sig[:, ZZ, ZZ], sig[:, XX, ZZ]], axis=-1)
         return np.bincount(self.dofs.ravel(), (self.BtW @ s.reshape(ne, nq * 3, 1))[..., 0]
                            .ravel(), minlength=self.ndofs)
 
-    def material_at(self, load):
-        """The material the return map uses at gravity factor ``load``."""
-        return self.material
-
-    def material_for(self, u, state, load):
-        """The material of an evaluation at displacement u from ``state``."""
-        return self.material_at(load)
-
-    def evaluate(self, u, state, load):
-        mat = self.material_for(u, state, load)
+    def evaluate(self, u, state, load, material=None):
+        """(R, K, trial) at displacement u from the committed ``state``: R = internal
+        force - load * weight, K its consistent tangent (CSR on the assembly's fixed
+        pattern), trial the return map's new state with the stress ``sigma`` and the
+        internal force ``force``. ``material`` replaces the assembly's own (the
+        wedge's regularised material at this load)."""
+        mat = self.material if material is None else material
         sig, C, new = self.update(self.strains(u), state, mat)
         ne, nq = self.dx.shape
         ij = [(XX, XX), (ZZ, ZZ), (XX, ZZ)]
@@ -165,71 +120,14 @@ class PlaneStrainFE:
         DB = (D.reshape(ne, nq, 3, 3) @ self.B).reshape(ne, nq * 3, -1)
         Ke = self.BtW @ DB
         # K shares the pattern's index arrays (never changed in place): the wedge's
-        # reduction recognises its pattern by the arrays' address, not by comparing 7M indices
+        # reduction recognises its pattern by the arrays' address, not by comparing
+        # millions of indices
         p = self._csr
         data = np.bincount(self._slot, Ke.ravel(), minlength=p.nnz)
-        if self._Bc is not None:
-            # held micro-rotations have no equations: the solve that follows this
-            # evaluation is then the displacements' alone (the wedge's correction)
-            self.rotations_held = not self.couple_active(state)
-            if self.rotations_held:
-                new = self._couple_held(u, state, new, load)
-            else:
-                fc, Kc, new = self._couple_terms(u, state, sig, D, mat, new)
-                force = force + fc
-                data += np.bincount(self._cslot, Kc.ravel(), minlength=p.nnz)
         K = sp.csr_matrix((data, p.indices, p.indptr), shape=p.shape, copy=False)
         # "force": the internal force of this evaluation, which the wall and outlet
-        # reactions are read from (the micro-rotations' share included)
+        # reactions are read from
         return force - load * self.weight, K, dict(new, sigma=sig, force=force)
-
-    def couple_active(self, state):
-        """Whether the micro-rotations act in an evaluation from ``state`` (always
-        here; the wedge starts them at discharge)."""
-        return True
-
-    def _kappa(self, u):
-        return np.einsum("eqai,ei->eqa", self._Bc, u[self._cdofs]).reshape(-1, 3)
-
-    def _couple_held(self, u, state, new, load):
-        """The state of micro-rotations that do not act: omega held at 0 (not solved
-        for: its rows of the tangent stay empty) and their plastic parts carried; at
-        the end of the ramp (load 1) the current kappa becomes both the reference the
-        acting ones measure from and their plastic part (no stress). kappa is
-        computed only there: nothing reads it before."""
-        if load < 1.0:
-            return dict(new, couple_p=state["couple_p"])
-        kappa = self._kappa(u)
-        return dict(new, couple_p=kappa, couple_ref=kappa)
-
-    def _couple_terms(self, u, state, sig, D, mat, new):
-        """The micro-rotations' internal force, element tangents (e, 18, 18) and the
-        new state with their plastic parts: :func:`couple_update` on kappa measured
-        from ``state["couple_ref"]`` (0 without one), with the shear strength of the
-        evaluation's own symmetric stress, whose derivative (through D) the tangent
-        carries, so Newton stays quadratic where a bound is active."""
-        ne, nq = self.dx.shape
-        ref = state.get("couple_ref", 0.0)
-        kappa = self._kappa(u) - ref
-        sin_phi, cos_phi = np.sin(np.radians(mat.phi)), np.cos(np.radians(mat.phi))
-        strength = sin_phi * 0.5 * (sig[:, XX, XX] + sig[:, ZZ, ZZ]) + mat.c * cos_phi
-        d_strength = np.where(strength[:, None] > 0, 0.5 * sin_phi * (D[:, 0] + D[:, 1]), 0.0)
-        if not self.plasticity:
-            # an elastic body has no strength to bound them by
-            strength, d_strength = np.full_like(strength, np.inf), 0.0 * d_strength
-        kappa_p = state["couple_p"] - ref
-        s, Dc, g, kappa_p = couple_update(kappa, kappa_p, strength, *self._couple,
-                                          mat.viscous_ratio)
-        fe = (self._BcW @ s.reshape(ne, nq * 3, 1))[..., 0]
-        force = np.bincount(self._cdofs.ravel(), fe.ravel(), minlength=self.ndofs)
-        M = (Dc.reshape(ne, nq, 3, 3) @ self._Bc
-             + g.reshape(ne, nq, 3, 1) * (d_strength.reshape(ne, nq, 1, 3) @ self._B18))
-        # couple_stress and strength ride in the trial for the VTU (make_state);
-        # the committed state keeps only the plastic parts and the reference
-        new = dict(new, couple_p=kappa_p + ref, couple_stress=s, couple_strength=strength)
-        if "couple_ref" in state:
-            new["couple_ref"] = state["couple_ref"]
-        return force, self._BcW @ M.reshape(ne, nq * 3, -1), new
 
     def _projector(self):
         """L2 projection of quadrature values onto continuous P1 (factorised once).
@@ -238,7 +136,7 @@ class PlaneStrainFE:
         mass matrix and right-hand side exactly, whereas a P2 projection from
         them is under-integrated (6 dofs per element from 3 values).
         """
-        if getattr(self, "_proj", None) is None:
+        if self._proj is None:
 
             @BilinearForm
             def mass(u, v, _):

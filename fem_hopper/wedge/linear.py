@@ -22,6 +22,10 @@ Two solvers (``[solver] linear_solver``):
 - ``auto`` (default): ``pardiso`` where it is installed and the reduced system
   has at least ``AUTO_PARDISO_UNKNOWNS`` unknowns, ``superlu`` otherwise.
 
+The reduced system's pattern is fixed for a mesh (the wall contact holds its
+nodes by rows of the identity on that pattern, :mod:`.contact`), so one solver
+and one Pardiso analysis serve the whole run.
+
 Example
 -------
 >>> import numpy as np, scipy.sparse as sp
@@ -39,7 +43,7 @@ True
 from __future__ import annotations
 
 import ctypes
-import functools
+import math
 import weakref
 
 import numpy as np
@@ -47,19 +51,18 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ..errors import CaseError
+from .pardiso import PARDISO_MISSING, pardiso_available, pardiso_library
 
 # relative residual ||Kr x - b|| / ||b|| above which a Pardiso solve is not
 # trusted: SuperLU reaches ~1e-12 on the discharge tangents (1.6e-12 with 756
 # plastic points, 8k triangles), and Newton's own tolerance is 1e-10 on the
 # nonlinear residual, which a linear error of 1e-8 would not reach quadratically
 RESIDUAL_BAR = 1e-8
-# below this many reduced unknowns SuperLU's factorisation beats Pardiso's
-# numerical factorisation with the analysis reused (benchmarks/bench_2d.py)
-AUTO_PARDISO_UNKNOWNS = 20000
-PARDISO_MISSING = ("[solver] linear_solver = 'pardiso' needs the optional fast extra "
-                   "(pip install 'fem-hopper[fast]'), which is not installed; allowed "
-                   "without it: 'auto', 'superlu'")
-
+# from this many reduced unknowns ``auto`` takes Pardiso where it is installed:
+# with its analysis reused its factorisation and solve took 2-3x less than
+# SuperLU's from 1137 to 32869 unknowns (benchmarks/bench_2d.py --solvers: 1.97
+# against 5.92 ms at 1137, 31 against 58 ms at 8371, 152 against 339 ms at 32869)
+AUTO_PARDISO_UNKNOWNS = 1000
 
 def _expand(starts, counts):
     """(owner, position) for each of the ``counts[k]`` positions from ``starts[k]``."""
@@ -118,9 +121,16 @@ class Reduction:
 
 
 class SuperLUSolver:
-    """SciPy's SuperLU, factorised afresh for every matrix."""
+    """SciPy's SuperLU, factorised afresh for every matrix (nothing to keep in a
+    checkpoint)."""
 
     name = "superlu"
+
+    def state(self):
+        return None
+
+    def restore(self, state):
+        pass
 
     def solve(self, A, b):
         # the symmetric-pattern ordering is ~3x faster than SuperLU's default here,
@@ -130,28 +140,6 @@ class SuperLUSolver:
         lu = spla.splu(A, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.1,
                        options={"SymmetricMode": True})
         return lu.solve(b)
-
-
-def pardiso_available():
-    """True when the optional ``fast`` extra (PyPardiso and MKL) imports and loads."""
-    try:
-        _pardiso_library()
-    except (ImportError, OSError):
-        return False
-    return True
-
-
-@functools.lru_cache(maxsize=1)
-def _pardiso_library():
-    """(pardiso, mkl_rt) from PyPardiso's own search for MKL's runtime library.
-
-    Cached: the search globs the environment's library folders (0.15 s a call,
-    1.5 s with the first import), and every availability check and every new
-    contact set's solver asks for the library."""
-    import pypardiso  # the optional extra; ImportError without it
-
-    found = pypardiso.PyPardisoSolver()
-    return found._mkl_pardiso, found.libmkl
 
 
 def _pardiso_call(pardiso, iparm, pt, phase, csr, b):
@@ -186,7 +174,11 @@ class PardisoSolver:
 
     One instance serves one pattern (one :class:`Reduction`): the analysis of the
     first matrix is reused for every later one, which then costs only the
-    numerical factorisation and the solve (phase 23).
+    numerical factorisation and the solve (phase 23). The analysis depends on the
+    values of the matrix it was made from (its matching and scaling), so a
+    checkpoint keeps that matrix (:meth:`state`) and a resumed run analyses it
+    again (:meth:`restore`): its solves are then the uninterrupted run's to the
+    last bit.
 
     Parameters
     ----------
@@ -198,7 +190,7 @@ class PardisoSolver:
     name = "pardiso"
 
     def __init__(self, threads=1):
-        self._pardiso, libmkl = _pardiso_library()
+        self._pardiso, libmkl = pardiso_library()
         libmkl.MKL_Set_Num_Threads(ctypes.c_int(int(threads)))
         self._pt = np.zeros(64, dtype=np.int64)
         ip = np.zeros(64, dtype=np.int32)
@@ -213,7 +205,20 @@ class PardisoSolver:
         self._iparm = ip
         self.analyses = 0
         self.fallbacks = 0
+        self._analysed = None     # the CSC arrays of the matrix last analysed
+        self._pending = None      # a restored matrix, analysed at the next solve
         weakref.finalize(self, _pardiso_free, self._pardiso, ip, self._pt)
+
+    def state(self):
+        """What a checkpoint keeps: the matrix last analysed and the counts."""
+        return {"analysed": self._analysed, "analyses": self.analyses,
+                "fallbacks": self.fallbacks}
+
+    def restore(self, state):
+        """Continue from a checkpoint's :meth:`state`: its matrix is analysed again
+        at the next solve, and the counts go on from its."""
+        self.analyses, self.fallbacks = state["analyses"], state["fallbacks"]
+        self._pending = state["analysed"]
 
     def solve(self, A, b):
         """x with A x = b for a CSC A on the pattern of the first A this solver saw."""
@@ -221,7 +226,10 @@ class PardisoSolver:
         At = (A.shape[0], np.ascontiguousarray(A.data, dtype=float),
               np.asarray(A.indptr, np.int32), np.asarray(A.indices, np.int32))
         b = np.ascontiguousarray(b, dtype=float)
-        if self.analyses == 0:
+        if self._pending is not None:
+            self._analyse(self._pending, b, count=False)
+            self._pending = None
+        elif self._analysed is None:
             self._analyse(At, b)
         for attempt in range(2):
             err, x = _pardiso_call(self._pardiso, self._iparm, self._pt, 23, At, b)
@@ -233,15 +241,19 @@ class PardisoSolver:
         self.fallbacks += 1
         return SuperLUSolver().solve(A, b)
 
-    def _analyse(self, At, b):
+    def _analyse(self, At, b, count=True):
         err, _ = _pardiso_call(self._pardiso, self._iparm, self._pt, 11, At, b)
         if err != 0:
             raise RuntimeError(f"Pardiso analysis failed (error {err})")
-        self.analyses += 1
+        self._analysed = (At[0], At[1].copy(), At[2], At[3])
+        self.analyses += count
 
 
 def _relative_residual(A, x, b):
-    return float(np.linalg.norm(A @ x - b)) / max(float(np.linalg.norm(b)), 1e-300)
+    r = A @ x - b
+    # numpy's own sums, not BLAS's threaded dot: the same answer on any thread count
+    return math.sqrt(float(np.einsum("i,i->", r, r)) / max(float(np.einsum("i,i->", b, b)),
+                                                            1e-300))
 
 
 def linear_solver(name, unknowns, threads=1):

@@ -1,9 +1,10 @@
 """What the wedge model reports of a converged state: wall values and 2D fields.
 
-A mixin of :class:`fem_hopper.wedge.model.WedgeFE`: the State the driver yields
-(right wall, sorted by z) with the wall zones labelled relative to the wall,
-and the vertex fields written to the VTU. Stresses are **compression
-positive**; sigma_n is the wall normal pressure recovered from the reactions.
+:class:`WedgeStates` turns a converged displacement and trial state into the
+State the driver yields (right wall, sorted by z) with the wall zones labelled
+relative to the wall, and the vertex fields written to the VTU. Stresses are
+**compression positive**; sigma_n is the wall normal pressure recovered from
+the reactions.
 """
 
 from __future__ import annotations
@@ -22,14 +23,53 @@ CORNER_Z_BAR = 1.2
 
 
 class WedgeStates:
-    """make_state and its helpers; needs the WedgeFE wall maps and projection."""
+    """The States and fields of one wedge model.
+
+    Parameters
+    ----------
+    case : Case
+    fe : PlaneStrainFE
+        The assembly (mesh, quadrature points, projection onto the vertices).
+    dofs : WedgeDofs
+        The wall nodes, their normals and tangential map.
+    friction : WallFriction
+        The wall's friction law (the mobilised friction at each wall point).
+    """
+
+    def __init__(self, case, fe, dofs, friction):
+        self.case, self.fe, self.dofs, self.friction = case, fe, dofs, friction
+        self.mesh, self.weight = fe.mesh, fe.weight
+        self.tan_w, self.tan_mu = math.tan(math.radians(case.theta_w)), case.tan_mu
+        self._wall_mass()
+        tree = cKDTree(fe.xq.reshape(2, -1).T)
+        self._near = tree.query(self.wall_xz.T)[1]
+        node = {int(ix): j for j, (ix, _) in enumerate(dofs.wall_nodes)}
+        self._wall_node_of = np.array([node.get(int(ix), -1) for ix in self._wall_pairs[:, 0]])
+        self._outlet = self._outlet_nodes()
+
+    def _wall_mass(self):
+        """Boundary mass of the wall, to turn nodal normal reactions into pressure."""
+        self._wall_scalar, lumped, self.wall_xz = lumped_boundary_mass(
+            self.mesh, self.mesh.boundaries["wall"])
+        # vector dof pairs of the same wall points, in the same order (the corner,
+        # prescribed, has none)
+        vec = {tuple(np.round(self.fe.basis.doflocs[:, ix], 12)): (ix, iz)
+               for ix, iz in self.dofs.wall_nodes}
+        self._wall_pairs = np.array([vec.get(tuple(np.round(p, 12)), (-1, -1))
+                                     for p in self.wall_xz.T])
+        normal = {(i, j): n for (i, j), n in zip(map(tuple, self.dofs.wall_nodes),
+                                                 self.dofs.wall_normals)}
+        self._keep = np.flatnonzero(self._wall_pairs[:, 0] >= 0)
+        kept = self._wall_pairs[self._keep]
+        self._keep_normals = np.array([normal[(i, j)] for i, j in kept]).reshape(-1, 2)
+        self._wall_lumped = lumped[self._keep]
 
     def make_state(self, u, trial, inc: Increment) -> State:
         """A State of the wall values (right wall, sorted by z) plus the 2D fields."""
         sig = trial["sigma"]
         R = trial["force"] - inc.load_factor * self.weight
         eps_p = equivalent_plastic_strain(trial["eps_p"].reshape(-1, 9))
-        nodal = self.project(np.c_[sig[:, XX, XX], sig[:, YY, YY], sig[:, ZZ, ZZ],
+        nodal = self.fe.project(np.c_[sig[:, XX, XX], sig[:, YY, YY], sig[:, ZZ, ZZ],
                                    sig[:, XX, ZZ], eps_p])
         p_wall = self.wall_pressure(R)
         right = self.wall_xz[0] > 0
@@ -51,7 +91,7 @@ class WedgeStates:
         fields = self._fields(u, nodal)
         mobilised = self._mobilised(u)
         fields["wall"] = self._wall_line(p_wall, mobilised)
-        ne, nq = self.dx.shape
+        ne, nq = self.fe.dx.shape
         reg = trial["region"].reshape(ne, nq)
         passive = (sig[:, XX, XX] >= sig[:, ZZ, ZZ]).reshape(ne, nq)
         # per triangle: the share of its quadrature points on the yield surface, and
@@ -59,12 +99,10 @@ class WedgeStates:
         fields["cell_data"] = {
             "plastic_fraction": (reg != 0).mean(axis=1),
             "plastic_passive_fraction": ((reg != 0) & passive).mean(axis=1)}
-        if self.rotation_basis is not None:
-            self._couple_fields(trial, fields)
         # the slice theory's stage names do not fit the 2D wall, where the passive zone
         # comes in patches: 2D states are "filling" or "discharge", and the measured
         # passive fraction of the wall and plastic fraction of the section say the rest
-        weight = self.dx.ravel()
+        weight = self.fe.dx.ravel()
         plastic = float(np.sum(weight * (trial["region"] != 0)) / np.sum(weight))
         return State(step=inc.step, stage="filling" if inc.filling else "discharge",
                      u1_bar=inc.u1_bar, load_factor=inc.load_factor, z_bar=z, w_bar=-uz,
@@ -74,6 +112,27 @@ class WedgeStates:
                      fields=fields, corner_z_bar=CORNER_Z_BAR, wall_p2=True,
                      plastic_fraction=plastic, contact_settled=inc.contact_settled,
                      wall_mobilised=mobilised[order], sigma_z_outlet_bar=self.outlet_pressure(R))
+
+    def wall_pressure(self, R):
+        """sigma_n (compression positive) at the wall's P2 points, from the reactions.
+
+        The wall's nodal force on the material is -R (R = internal - external);
+        its normal component against the outward normal is the nodal pressure
+        force f_i, spread back into a pressure by the lumped (row-sum) boundary
+        mass: p_i = f_i / m_i, m_i the node's share of the wall length (Simpson's
+        weights on each P2 edge). Lumped and not the consistent M p = f: the
+        weights are positive, so a wall that only pushes (f >= 0, unilateral
+        contact) reads p >= 0 everywhere, where the consistent solve turns one
+        tensile corner reaction into a ten times larger tensile pressure; it is
+        also smoother. Simpson integrates the P2 interpolant exactly, so the wall's
+        total force is the sum of the nodal reactions either way. The outlet corner
+        node carries the outlet reaction too and is left out (NaN).
+        """
+        ix, iz = self._wall_pairs[self._keep].T
+        n = self._keep_normals
+        p = np.full(len(self._wall_scalar), np.nan)
+        p[self._keep] = -(R[ix] * n[:, 0] + R[iz] * n[:, 1]) / self._wall_lumped
+        return p
 
     def outlet_pressure(self, R):
         """The outlet's mean vertical pressure (compression positive), from its reactions.
@@ -86,8 +145,6 @@ class WedgeStates:
         length they stand for (Simpson's weights on each P2 edge), the corner
         node left out because it carries the wall's reaction too.
         """
-        if getattr(self, "_outlet", None) is None:
-            self._outlet = self._outlet_nodes()
         iz, m = self._outlet
         return float(R[iz].sum() / m.sum())
 
@@ -102,12 +159,8 @@ class WedgeStates:
         """tan(mu) g at every wall P2 point (g the friction law's mobilised fraction
         at each wall node's slip; 1 at the corner, whose pressure the recovery
         leaves out)."""
-        if getattr(self, "_wall_node_of", None) is None:
-            node = {int(ix): j for j, (ix, _) in enumerate(self.wall_nodes)}
-            self._wall_node_of = np.array([node.get(int(ix), -1)
-                                           for ix in self._wall_pairs[:, 0]])
         j = self._wall_node_of
-        g, _ = self.friction(self.Tw.T @ u)
+        g, _ = self.friction.mobilised(self.dofs.Tw.T @ u)
         return self.tan_mu * np.where(j >= 0, g[np.maximum(j, 0)], 1.0)
 
     def wall_passive(self, sig):
@@ -129,9 +182,6 @@ class WedgeStates:
         return snn >= 0.5 * (sig[:, XX, XX] + sig[:, ZZ, ZZ])
 
     def _nearest_qp(self, order):
-        if getattr(self, "_near", None) is None:
-            tree = cKDTree(self.xq.reshape(2, -1).T)
-            self._near = tree.query(self.wall_xz.T)[1]
         return self._near[order]
 
     def _wall_line(self, p_wall, mobilised):
@@ -150,26 +200,6 @@ class WedgeStates:
                 "point_data": {"sigma_n_bar": p_wall, "tau_w_bar": mobilised * p_wall,
                                "z_bar": xz[1]}}
 
-    def _couple_fields(self, trial, fields):
-        """The micro-rotations' stresses for the VTU, in place on ``fields``:
-        ``skew_stress`` tau and ``couple_stress`` (m_x, 0, m_z) at the points
-        (projected as the stress is) and the cell share of quadrature points whose
-        skew stress is at its bound tau_y (``skew_bound_fraction``). All zero in
-        filling, where they do not act (omega is held at 0)."""
-        ne, nq = self.dx.shape
-        s = trial.get("couple_stress")
-        if s is None:
-            s, bound = np.zeros((ne * nq, 3)), np.zeros((ne, nq), dtype=bool)
-        else:
-            # the viscous bound leaves tau a little above tau_y (its overstress)
-            bound = (np.abs(s[:, 0]) >= (1 - 1e-9) * np.maximum(trial["couple_strength"], 0)
-                     ).reshape(ne, nq)
-        nodal = self.project(s)
-        fields["point_data"]["skew_stress"] = nodal[:, 0]
-        fields["point_data"]["couple_stress"] = np.c_[nodal[:, 1], np.zeros(len(nodal)),
-                                                      nodal[:, 2]]
-        fields["cell_data"]["skew_bound_fraction"] = bound.mean(axis=1)
-
     def _fields(self, u, nodal):
         """Point fields for the VTU on the P2 mesh itself: every vertex and mid-side
         node, quadratic triangles (VTK type 22), normalised units.
@@ -183,7 +213,7 @@ class WedgeStates:
         xz = np.hstack([self.mesh.p, 0.5 * (self.mesh.p[:, self.mesh.facets[0]]
                                             + self.mesh.p[:, self.mesh.facets[1]])])
         n = xz.shape[1]
-        ux, uz = u[0:self.basis.N:2], u[1:self.basis.N:2]
+        ux, uz = u[0::2], u[1::2]
         sxx, syy, szz, sxz, ep = nodal.T
         tensor = np.zeros((n, 9))
         tensor[:, 0], tensor[:, 4], tensor[:, 8] = sxx, syy, szz
@@ -196,9 +226,6 @@ class WedgeStates:
         point_data = {"displacement": np.c_[ux, np.zeros(n), uz], "stress": tensor,
                       "sigma_1": principal[:, 0], "sigma_2": principal[:, 1],
                       "sigma_3": principal[:, 2], "plastic_strain": ep}
-        if self.rotation_basis is not None:
-            # scalar P2 dofs: vertices then edge midpoints, the points' order
-            point_data["micro_rotation"] = u[self.basis.N:]
         return {"points": points, "cells": [("triangle6", tri6)], "point_data": point_data,
                 "axis": {"z_bar": self.mesh.p[1, order], "sigma_z_bar": szz[order],
                          "sigma_x_bar": sxx[order], "tau_xz_bar": sxz[order]}}

@@ -27,7 +27,7 @@ Example
 A linear wall pressure sigma_n = z on a wall from z = 1 to 3, two segments:
 
 >>> import numpy as np
->>> from fem_hopper.wall_forces import segment_forces
+>>> from fem_hopper.post.wall_forces import segment_forces
 >>> z = np.linspace(1.0, 3.0, 5)
 >>> [round(float(n), 12) for n in segment_forces(z, z, False, 1.0, 3.0, 2, 0.0)[2]]
 [1.5, 2.5]

@@ -27,8 +27,8 @@ import numpy as np
 from scipy.linalg import solve_banded
 from skfem import Basis, BilinearForm, ElementLineP1, ElementLineP2, LinearForm, MeshLine
 
-from .case import Case
-from .material.mohr_coulomb import (
+from ..case import Case
+from ..material.mohr_coulomb import (
     MohrCoulomb,
     elastic_update,
     equivalent_plastic_strain,
@@ -36,7 +36,8 @@ from .material.mohr_coulomb import (
     return_map,
     yield_function,
 )
-from .state import Increment, State, interfaces, stage_of
+from ..solver.protocol import Evaluation
+from ..state import Increment, State, interfaces, stage_of
 
 # Chosen by the integration-order study (tests/test_model1d.py, README): reduced
 # integration for both, one point for P1 and two for P2; full integration locks
@@ -95,6 +96,9 @@ class SliceFE:
     """
 
     X, Y, Z = 0, 1, 2  # principal components (x, y, z)
+    # Newton from the predictor reaches every increment of the slice model
+    start = None
+    recoveries = ()
 
     def __init__(self, case: Case, alpha1: float | None = None):
         self.case = case
@@ -151,20 +155,15 @@ class SliceFE:
         """The material state the next increment starts from (rate independent)."""
         return {"eps_p": trial["eps_p"], "region": trial["region"]}
 
-    def summary_fields(self):
-        """Model settings for summary.json beyond the case: none in 1D."""
-        return {}
+    def solver_state(self):
+        """None: nothing beyond the material state, each banded solve starts afresh."""
 
-    def failure_hint(self, filling=False):
-        """Advice appended to a failed run's message: none in 1D."""
-        return ""
+    def restore_solver(self, state):
+        pass
 
     def prescribed(self, u1):
         """Value of the prescribed outlet dof at outlet displacement u1 (w(1) = u1)."""
         return np.full(1, u1)
-
-    def equations(self, R):
-        return R[self.free]
 
     def strains(self, w):
         """Principal strains (x, y, z) at the quadrature points, and w there."""
@@ -175,7 +174,7 @@ class SliceFE:
         eps[..., self.X] = ezx[..., 1]
         return eps.reshape(-1, 3), ezx[..., 1] * self.zq
 
-    def evaluate(self, w, state, load):
+    def evaluate(self, w, state, load) -> Evaluation:
         """Residual, banded tangent and trial material state at w (load: gravity factor)."""
         eps, wq = self.strains(w)
         sig, D, new = self.update(eps, state, self.material)
@@ -191,10 +190,11 @@ class SliceFE:
         Ke = self._BtT @ (D2 @ self.B).reshape(ne, -1, self.B.shape[-1])
         K = np.bincount(self._band_index, Ke.ravel(),
                         minlength=self._band_shape[0] * n).reshape(self._band_shape)
-        return R, K, dict(new, sigma=sig, w=wq)
+        return Evaluation(R, K, dict(new, sigma=sig, w=wq), R[self.free])
 
-    def correction(self, K, R, dwb):
+    def correction(self, ev: Evaluation, dwb):
         """Newton correction with the outlet increment dwb prescribed (banded LU)."""
+        K, R = ev.tangent, ev.residual
         u = self.band
         rhs = -R[1:]
         rhs[:u] -= K[u + 1:, 0] * dwb[0]

@@ -8,7 +8,7 @@ says where a run got to; ``--quiet`` silences both.
 Example
 -------
 >>> import io
->>> from fem_hopper.progress import Bar
+>>> from fem_hopper.output.progress import Bar
 >>> with Bar(3, "checks", quiet=False, stream=io.StringIO()) as bar:
 ...     for _ in range(3):
 ...         bar.step("one done")

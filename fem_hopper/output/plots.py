@@ -11,9 +11,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.ticker import LogLocator, NullFormatter, ScalarFormatter
 
-from .theory.en1991 import en_profiles
-from .theory.radial import radial_field
-from .wall_forces import segment_mean_pressure
+from ..post.wall_forces import segment_mean_pressure
+from ..theory.en1991 import en_profiles
+from ..theory.radial import radial_field
 
 ZONE_COLOURS = {"passive": "#f4c7c3", "active": "#c6dbef"}
 

@@ -1,5 +1,5 @@
 """Write States to the output contract: summary.json, history.csv, profiles.csv, VTU
-(:mod:`fem_hopper.vtk_files`).
+(:mod:`fem_hopper.output.vtk`).
 
 The writer knows nothing of how a State was computed. Files are written as the
 run goes (one history row per converged increment, flushed; the profiles and a
@@ -10,7 +10,7 @@ with the status and where and why it stopped.
 Units: CSV columns without ``_bar`` are SI (m, Pa), with ``_bar`` the paper's
 normalised values (forces per unit thickness over gamma z1^2). ``wall_forces.csv``
 has the normal and tangential force of 10 equal wall segments of every recorded
-state (:mod:`fem_hopper.wall_forces`); history.csv their totals and the largest
+state (:mod:`fem_hopper.post.wall_forces`); history.csv their totals and the largest
 segment mean pressure of every increment. Compression positive, w positive downward,
 sigma_n = sigma_x/(1 - tan mu tan theta_w), tau_w = tan(mu) sigma_n.
 
@@ -18,7 +18,7 @@ Example
 -------
 The passive share of a wall sampled at z = 1, 1.5, ..., 5 with P'' on [1, 2]:
 
->>> from fem_hopper.output import passive_fraction
+>>> from fem_hopper.output.writer import passive_fraction
 >>> z = [1.0 + 0.5 * i for i in range(9)]
 >>> passive_fraction(z, ["passive"] * 3 + ["elastic"] * 6)   # the straddle counts half
 0.3125
@@ -35,9 +35,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .theory.derived import derived
-from .vtk_files import write_pvd, write_vtu
-from .wall_forces import SEGMENTS, wall_forces, wall_totals
+from ..post.wall_forces import SEGMENTS, wall_forces, wall_totals
+from ..theory.derived import derived
+from .vtk import write_pvd, write_vtu
 
 HISTORY_COLUMNS = ("step", "stage", "u1", "u1_bar", "load_factor", "iterations", "residual",
                    "eta_bar", "xi_bar", "sigma_n_max_bar", "z_bar_at_sigma_n_max",

@@ -8,7 +8,7 @@ Example
 -------
 The 2D wall's file sits beside its state's:
 
->>> from fem_hopper.vtk_files import wall_vtu_name
+>>> from fem_hopper.output.vtk import wall_vtu_name
 >>> wall_vtu_name("fields/state_0003.vtu").as_posix()
 'fields/wall_0003.vtu'
 """
@@ -26,7 +26,7 @@ ZONE_CODES = {"elastic": 0, "passive": 1, "active": 2}
 
 def write_vtu(path, case, state, cols):
     """A line mesh along z (x = y = 0) with the profile fields ``cols`` (name ->
-    values at ``state.z_bar``: :func:`fem_hopper.output.wall_values`) as point data,
+    values at ``state.z_bar``: :func:`fem_hopper.output.writer.wall_values`) as point data,
     or for the 2D model its triangles with the whole-domain fields (dimensional and
     _bar; ``cols`` unused)."""
     if state.fields is not None:
@@ -50,10 +50,7 @@ def _write_vtu_2d(path, case, fields):
         if name == "plastic_strain":
             data[name] = v
             continue
-        # a rotation is a strain (rad: displacement over length); a couple stress is a
-        # moment per area (N/m per unit thickness: stress times length)
-        scale = {"displacement": dsc, "micro_rotation": dsc / case.z1,
-                 "couple_stress": sc * case.z1}.get(name, sc)
+        scale = dsc if name == "displacement" else sc
         data[name] = v * scale
         data[name + "_bar"] = v
         if name == "stress":

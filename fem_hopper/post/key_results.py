@@ -6,7 +6,7 @@ list of them) and gives the theory's key results where the FE has them:
 * ``eta_bar_filling`` and ``sigma_n_bar_max_filling`` at the end of filling;
 * ``u1_bar_first_passive``: where the yield gap k sigma_z - sigma_x, extrapolated
   to the outlet, reaches zero, from the last two increments before the outlet
-  zone turns passive (:mod:`fem_hopper.estimators`);
+  zone turns passive (:mod:`fem_hopper.post.estimators`);
 * the peak wall pressure over the discharge, where and when (largest sample:
   the FE's values are at its quadrature points);
 * once the column is fully passive (stage ``discharge-3``, the steady passive

@@ -1,0 +1,85 @@
+"""Every script in benchmarks/ and verification/ runs against the package as it is.
+
+Each is run as a user runs it, in a subprocess, on its smallest size, and what it
+writes is read back: a script whose imports or whose use of the package has gone
+stale fails here, not the next time someone needs its numbers. The records
+themselves (the shipped CSVs) are checked in test_records.py.
+"""
+
+import csv
+import subprocess
+import sys
+
+import numpy as np
+from conftest import ROOT
+
+BENCH, VERIF = ROOT / "benchmarks", ROOT / "verification"
+
+
+def script(path, *args, cwd):
+    r = subprocess.run([sys.executable, str(path), *map(str, args)], capture_output=True,
+                       text=True, cwd=cwd, check=False, timeout=600)
+    assert r.returncode == 0, r.stderr[-3000:]
+    return r.stdout
+
+
+def rows(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def test_the_benchmarks_run(tmp_path):
+    out = script(BENCH / "bench_1d.py", cwd=tmp_path)
+    assert "1D FE seed case" in out and "slice theory discharge sweep" in out
+    out = script(BENCH / "bench_2d.py", "--sizes", "200", cwd=tmp_path)
+    assert "per Newton iteration" in out and ", completed" in out
+    out = script(BENCH / "bench_2d.py", "--solvers", "--sizes", "200", cwd=tmp_path)
+    assert "superlu" in out and "unknowns" in out
+    out = script(BENCH / "bench_chart.py", "--workers", "1", "--points", "2,2,2", cwd=tmp_path)
+    assert "chart: 16 points" in out
+    out = script(BENCH / "friction_limit_2d.py", "--mu", "20", cwd=tmp_path)
+    assert "mu =  20.0 deg: filling converged" in out
+    out = script(BENCH / "wall_force_convergence.py", "--sizes", "100,200", "--out",
+                 tmp_path / "wfc.json", cwd=tmp_path)
+    assert "u1_bar 4: max segment change" in out
+
+
+def test_the_grid_and_its_noise_study_run_a_row(tmp_path):
+    grid = tmp_path / "grid.csv"
+    script(VERIF / "grid_2d.py", "--first", "1", "--u1-bar-max", "2", "--steps", "2",
+           "--half", "--forces", tmp_path / "forces", "--out", grid, cwd=tmp_path)
+    (row,) = rows(grid)
+    assert row["completed"] == "True" and float(row["u1_bar_reached"]) == 2.0
+    assert float(row["half_segment_over_peak_wall_force"]) >= 0
+    assert (tmp_path / "forces" / "h_15_10full_30_5_0.json").is_file()
+    assert "| h | 1 | 1 |" in script(VERIF / "grid_2d.py", "--table", grid, cwd=tmp_path)
+    noise = tmp_path / "noise.csv"
+    script(VERIF / "branch_noise.py", "--first", "1", "--u1-bar-max", "2", "--steps", "2",
+           "--out", noise, cwd=tmp_path)
+    (row,) = rows(noise)
+    assert row["completed"] == "True" and row["noise_ratio"]
+    assert all(row[f"{v}_segment"] for v in ("half", "minus1", "plus1", "steps2"))
+
+
+def test_the_untuned_sample_runs_a_case(tmp_path):
+    sys.path.insert(0, str(VERIF))
+    import untuned_2d
+    # the first seed whose first draw is on the default mesh, so that one case is quick
+    seed = next(s for s in range(100)
+                if untuned_2d.draw(np.random.default_rng(s), 0)[1] is None)
+    out = tmp_path / "untuned.csv"
+    script(VERIF / "untuned_2d.py", "--cases", "1", "--seed", seed, "--discharge", "2,2",
+           "--half", "--out", out, cwd=tmp_path)
+    (row,) = rows(out)
+    assert row["completed"] == "True" and float(row["u1_bar_reached"]) == 2.0
+    assert row["within_branch_noise"] in ("True", "False") and row["noise_ratio"]
+    assert "| 1 | 1 |" in script(VERIF / "untuned_2d.py", "--table", out, cwd=tmp_path)
+
+
+def test_the_sawtooth_sweep_runs_a_case(tmp_path):
+    """One case of the sweep on the default mesh (60 increments)."""
+    out = tmp_path / "saw.csv"
+    script(VERIF / "sawtooth.py", "--cases", "1", "--meshes", "h", "--viscosities", "0.5",
+           "--out", out, cwd=tmp_path)
+    (row,) = rows(out)
+    assert row["completed"] == "True" and 0.5 < float(row["ratio_median"]) < 1.5
