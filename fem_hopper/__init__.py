@@ -7,8 +7,8 @@ positive** for stresses and strains throughout; w and u1 are positive downward;
 
 Layout (each room may import only the rooms above it in this list, and its own):
 
-* ``errors``, ``state``, ``material/``: exceptions, the State every model yields,
-  the constitutive law;
+* ``errors``, ``state``, ``material/``, ``starters/``: exceptions, the State every
+  model yields, the constitutive law, the starter case files of ``fem-hopper init``;
 * ``case/``, ``solver/``, ``post/``: a validated case file; the nonlinear solution
   (Newton, the step controller, the recoveries, the load driver); what is read
   off States (wall forces, transitions, key results);

@@ -43,7 +43,7 @@ def check_case(case: Case) -> list[str]:
         raise CaseError(f"{case.source}: [hopper] surcharge = {case.surcharge:g} Pa: the "
                         f"{case.kind} model has a free surface (surcharge 0); only the EN "
                         "1991-4 curves use a surcharge so far")
-    warnings = [w for w in (flow_warning(case),) if w]
+    warnings = [w for w in (flow_warning(case),) if w] + unit_warnings(case)
     if case.wall_friction > case.phi and case.kind != "2d":
         warnings.append(
             f"wall_friction = {case.wall_friction:g} deg > phi = {case.phi:g} deg: a wall "
@@ -57,3 +57,24 @@ def check_case(case: Case) -> list[str]:
     elif case.kind == "2d":
         warnings += wedge_refusals(case)
     return warnings
+
+
+def unit_warnings(case: Case) -> list[str]:
+    """Values that read as another unit: an angle below 1 deg that would be plausible
+    in radians (a wall friction of 0, a smooth wall, is not one), and a Young's
+    modulus below 1 kPa that is also below gamma z1, so that the material's own
+    weight would strain it by more than 100 % (the normalised cases, E = gamma = z1 = 1,
+    sit at the limit and do not warn)."""
+    out = []
+    for table, key, value in (("hopper", "theta_w", case.theta_w),
+                              ("hopper", "wall_friction", case.wall_friction),
+                              ("material", "phi", case.phi), ("material", "psi", case.psi)):
+        if 0 < value < 1:
+            out.append(f"[{table}] {key} = {value:g} deg is below 1 deg: angles are in "
+                       f"degrees ({value:g} rad would be {value * 57.29577951308232:.3g} deg)")
+    scale = case.gamma * case.z1
+    if case.E < 1e3 and case.E < scale:
+        out.append(f"[material] E = {case.E:g} Pa is below 1 kPa and below gamma z1 = "
+                   f"{scale:.4g} Pa: the material's own weight would strain it by more "
+                   f"than 100 % (E is in Pa: {case.E:g} MPa is {case.E:g}e6)")
+    return out

@@ -1,9 +1,9 @@
-"""Command line: ``fem-hopper check | run | verify | mesh | compare | chart``.
+"""Command line: ``fem-hopper check | run | verify | mesh | init | compare | chart``.
 
 Bad input is one line on stderr, ``error: ...``, exit status 2, no traceback,
 and nothing already written is touched. A run that fails or is interrupted
 part way keeps every finished increment and says in ``summary.json`` where and
-why it stopped (exit 1, or 130 on Ctrl-C).
+why it stopped (exit 1, or 130 on Ctrl-C and 143 on SIGTERM).
 
 Each command imports its own modules when it runs (the one place in the package,
 with its lazy exports, where imports wait): the models load scikit-fem, SciPy and
@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import signal
 import sys
 import time
 from pathlib import Path
@@ -32,6 +33,11 @@ def cmd_check(args):
     from .theory.derived import derived
 
     case = load_case(args.case)
+    if args.mesh:
+        problem = _mesh_argument(args.mesh)
+        if problem:
+            return _err(problem)
+        case = with_overrides(case, mesh=str(Path(args.mesh).resolve()))
     d = derived(case)
     print(f"case: {args.case}  ({case.title})")
     rows = [("alpha1", d["alpha1"]), ("k = (1+sin phi)/(1-sin phi)", d["k"]),
@@ -41,6 +47,26 @@ def cmd_check(args):
             ("u1_max [m]", d["u1_max"]), ("u1_bar_max", d["u1_bar_max"])]
     for name, value in rows:
         print(f"  {name:40s} {value:.10g}")
+    _print_references(d)
+    refusals = {}
+    for kind in ("theory", "1d", "2d"):
+        line, refusal = _will_run(with_overrides(case, kind=kind), read_mesh=(
+            kind == "2d" and (case.kind == "2d" or bool(args.mesh))))
+        print(f"  --model {kind}: {line}")
+        if refusal:
+            refusals[kind] = refusal
+    # the case's own model, or the 2D model of a mesh asked about, decides the status
+    asked = case.kind if case.kind in refusals else ("2d" if args.mesh and "2d" in refusals
+                                                     else None)
+    if asked:
+        return _err(refusals[asked])
+    for warning in check_case(case):
+        print(f"warning: {warning}", file=sys.stderr)
+    return 0
+
+
+def _print_references(d):
+    """The EN 1991-4 loads, the theory's validity, the radial field and the flow."""
     en = d["en1991_4"]
     if "error" in en:
         print(f"  EN 1991-4 hopper loads: not available ({en['error']})")
@@ -48,11 +74,15 @@ def cmd_check(args):
         print(f"  EN 1991-4 hopper: {'steep' if en['steep'] else 'shallow'}, K = {en['K']:.6g}, "
               f"F_f = {en['F_filling']:.6g}, F_e = {en['F_discharge']:.6g}, "
               f"n_f = {en['n_filling']:.6g}, n_e = {en['n_discharge']:.6g}")
-    if d["theory_valid"]:
-        print("  slice theory assumptions hold: yes")
-    else:
-        print(f"  slice theory assumptions hold: no ({d['theory_invalid_reason']})")
     rsf, fp = d["radial_stress_field"], d["flow_pattern"]
+    if not d["theory_valid"]:
+        print(f"  slice theory assumptions hold: no ({d['theory_invalid_reason']})")
+    elif not fp["mass_flow"]:
+        print("  slice theory assumptions hold: partly (its solution exists, but outside "
+              "mass flow the material would not slide along the whole wall, as it assumes: "
+              "see the flow pattern)")
+    else:
+        print("  slice theory assumptions hold: yes")
     if rsf["exists"]:
         print(f"  radial stress field (wedge): sigma_n/(gamma z) = "
               f"{rsf['sigma_n_over_gamma_z']:.6g} along the wall, S_n = {rsf['S_n']:.6g}, "
@@ -63,29 +93,41 @@ def cmd_check(args):
               "root)")
     print(f"  flow pattern: {'mass flow' if fp['mass_flow'] else 'FUNNEL FLOW'} "
           f"(plane flow needs wall_friction < {fp['limit_wall_friction']:.4g} deg)")
-    for kind in ("theory", "1d", "2d"):
-        print(f"  --model {kind}: {_will_run(with_overrides(case, kind=kind))}")
-    for warning in check_case(case):
-        print(f"warning: {warning}", file=sys.stderr)
-    return 0
 
 
-def _will_run(case):
-    """'runs' (with its warnings) or 'refused: why' for the case under case.kind; a
-    2D case's own mesh file is read (a generated mesh cannot fail)."""
+def _mesh_argument(mesh):
+    """Why a --mesh path cannot be a mesh ("" when it is a file)."""
+    return "" if Path(mesh).is_file() else f"--mesh {mesh} is not a readable file"
+
+
+def _will_run(case, read_mesh=False):
+    """('runs' with its warnings and, read_mesh, the mesh, or 'refused: why'; the
+    refusal's one-line message or "") for the case under case.kind. The 2D line reads
+    the mesh (the case's file or the generated one) only where ``read_mesh``: it loads
+    scikit-fem."""
     from .admission import check_case
+    mesh = ""
     try:
         warnings = check_case(case)
-        if case.kind == "2d" and case.mesh:
-            from .wedge.mesh import load_mesh
-            try:
-                load_mesh(case)
-            except ValueError as exc:
-                raise CaseError(f"{case.source}: {exc}") from None
+        if read_mesh:
+            mesh = _mesh_line(case)
     except (CaseError, TheoryInvalidError) as exc:
-        return "refused: " + str(exc).split(": ", 1)[-1]
+        return "refused: " + str(exc).split(": ", 1)[-1], str(exc)
     extra = [w for w in warnings if "outside mass flow" not in w]
-    return "runs" + (f" (warning: {'; '.join(extra)})" if extra else "")
+    return "runs" + (f" (warning: {'; '.join(extra)})" if extra else "") + mesh, ""
+
+
+def _mesh_line(case):
+    """'; mesh FILE: N triangles, ...' of the mesh the 2D model would take."""
+    from .wedge.mesh import load_mesh
+    try:
+        mesh = load_mesh(case)
+    except ValueError as exc:
+        raise CaseError(f"{case.source}: {exc}") from None
+    where = case.mesh or "generated"
+    half = "half" if mesh.p[0].min() > -1e-9 else "whole"
+    return (f"; mesh {where}: {mesh.t.shape[1]} triangles ({half} wedge, "
+            f"{mesh.p.shape[1]} vertices)")
 
 
 def cmd_run(args):
@@ -103,8 +145,9 @@ def cmd_run(args):
     if args.mesh:
         if kind != "2d":
             return _err(f"--mesh {args.mesh}: a mesh is for the 2d model, not {kind}")
-        if not Path(args.mesh).is_file():
-            return _err(f"--mesh {args.mesh} is not a readable file")
+        problem = _mesh_argument(args.mesh)
+        if problem:
+            return _err(problem)
         case = with_overrides(case, mesh=str(Path(args.mesh).resolve()))
     for warning in check_case(case):
         print(f"warning: {warning}", file=sys.stderr)
@@ -152,7 +195,7 @@ def _execute(args, case, model, out, check, check_mesh=False, resume=None):
     from .checks import CONTROL_FACTOR, STEPS_FACTOR, effect_line, mesh_line
     from .output.progress import Progress
     from .run import planned_increments
-    from .session import run_to_folder
+    from .session import CHECKPOINT, run_to_folder, terminate_as_interrupt
 
     kind = case.kind
     progress = Progress(args.quiet, planned_increments(case), case.u1_bar_max, label=kind)
@@ -167,10 +210,12 @@ def _execute(args, case, model, out, check, check_mesh=False, resume=None):
     if check_mesh and not args.quiet:
         print("--check-mesh: the run is repeated on its mesh refined once at its end",
               file=sys.stderr)
+    previous = signal.signal(signal.SIGTERM, terminate_as_interrupt)
     try:
         o = run_to_folder(case, out, model, progress, check_regularisation=check,
                           on_check=again, resume=resume, check_mesh=check_mesh)
     finally:
+        signal.signal(signal.SIGTERM, previous)
         progress.close()
         again.close()
     effect = o.summary.get("regularisation", {}).get("half_value_effect")
@@ -181,7 +226,7 @@ def _execute(args, case, model, out, check, check_mesh=False, resume=None):
         print(mesh_line(refined, o.summary["mesh"]["triangles"]), file=sys.stderr)
     if o.status != "completed":
         more = (f"; continue it with: fem-hopper run --resume {out}"
-                if kind != "theory" else "")
+                if (out / CHECKPOINT).exists() else "")
         print(f"error: run {o.status} at {o.where}: {o.reason}; the {len(o.writer.history)} "
               f"finished increments are in {out}{o.hint}{more}", file=sys.stderr)
     elif not args.quiet:
@@ -302,13 +347,46 @@ def cmd_chart(args):
     return 0
 
 
+def _version():
+    from importlib.metadata import PackageNotFoundError, version
+    try:
+        return version("fem-hopper")
+    except PackageNotFoundError:   # run from a checkout that was never installed
+        return "unknown (not installed)"
+
+
+def cmd_init(args):
+    from . import starters
+
+    out = Path(args.dir)
+    if out.exists() and not out.is_dir():
+        return _err(f"init {out}: exists and is not a folder")
+    there = [n for n in starters.NAMES if (out / n).exists()]
+    if there and not args.force:
+        return _err(f"init {out}: {there[0]} exists (use --force to overwrite the starter "
+                    "files; nothing else in the folder is touched)")
+    out.mkdir(parents=True, exist_ok=True)
+    for name in starters.NAMES:
+        (out / name).write_text(starters.text(name))
+    print(f"{out}: {', '.join(starters.NAMES)}; next:\n"
+          f"  fem-hopper run {out / 'seed.toml'} --out {out / 'results' / 'seed'}\n"
+          f"  fem-hopper run {out / 'wedge2d.toml'} --out {out / 'results' / 'wedge'}\n"
+          f"  fem-hopper compare {out / 'compare.toml'} --out {out / 'results' / 'compare'}\n"
+          f"  fem-hopper chart {out / 'sweep.toml'} --out {out / 'results' / 'chart'}",
+          file=sys.stderr)
+    return 0
+
+
 def build_parser():
     p = argparse.ArgumentParser(prog="fem-hopper", description=(
         "Wall pressure of a granular solid in a plane wedge hopper during filling and "
         "discharge: slice theory and finite elements (compression positive)."))
+    p.add_argument("--version", action="version", version=f"fem-hopper {_version()}")
     sub = p.add_subparsers(dest="command", required=True)
     c = sub.add_parser("check", help="validate a case file and print derived quantities")
     c.add_argument("case")
+    c.add_argument("--mesh", help="2D: check this gmsh mesh against the case instead of "
+                   "[model] mesh")
     c.set_defaults(func=cmd_check)
     r = sub.add_parser("run", help="run a case and write the output contract")
     r.add_argument("case", nargs="?", help="the case file (not with --resume)")
@@ -352,6 +430,11 @@ def build_parser():
     m.add_argument("--half", action="store_true", help="right half with a symmetry axis")
     m.add_argument("--force", action="store_true", help="overwrite an existing file")
     m.set_defaults(func=cmd_mesh)
+    i = sub.add_parser("init", help="write starter case files into a folder (the seed "
+                       "hopper, a 2D wedge, a comparison, a chart sweep)")
+    i.add_argument("dir")
+    i.add_argument("--force", action="store_true", help="overwrite existing starter files")
+    i.set_defaults(func=cmd_init)
     c2 = sub.add_parser("compare", help="theory, 1D and 2D wall pressures on one case")
     c2.add_argument("case")
     c2.add_argument("--out", required=True, help="output folder (refused if not empty)")

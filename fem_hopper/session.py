@@ -149,8 +149,10 @@ def run_to_folder(case: Case, out, model=None, on_state: Callable | None = None,
     except SolverError as exc:
         status, reason, where, code, stopped_on = "failed", str(exc), exc.where, 1, exc.kind
         in_filling = exc.filling
-    except KeyboardInterrupt:
-        status, reason, code = "interrupted", "interrupted by the user (Ctrl-C)", 130
+    except KeyboardInterrupt as exc:
+        term = exc.args == (TERMINATED,)
+        status, code = "interrupted", 143 if term else 130
+        reason = "terminated (SIGTERM)" if term else "interrupted by the user (Ctrl-C)"
         where = f"step {writer.last.step}" if writer.last else "the start"
     extra = {"stopped_on": stopped_on} if stopped_on else {}
     if status != "completed" and writer.record_last():
@@ -191,24 +193,36 @@ def _checks(case, model, forces, extra, check, check_mesh, on_check):
     return out
 
 
+TERMINATED = "SIGTERM"
+
+
+def terminate_as_interrupt(signum, frame):
+    """A SIGTERM handler (a batch scheduler's or ``timeout``'s stop): the run stops as
+    on Ctrl-C, keeping its increments and writing summary.json."""
+    raise KeyboardInterrupt(TERMINATED)
+
+
 @contextlib.contextmanager
 def _interrupt_deferred():
-    """Hold a Ctrl-C that comes while an increment is being written until it is
-    written whole: landing between its history row and the writer's ``last`` (or
-    half way through its profile rows) it left summary.json's last converged
-    increment unrecorded while the writer had recorded the one before."""
-    if (threading.current_thread() is not threading.main_thread()
-            or signal.getsignal(signal.SIGINT) is not signal.default_int_handler):
+    """Hold a Ctrl-C (or a SIGTERM handled by :func:`terminate_as_interrupt`) that
+    comes while an increment is being written until it is written whole: landing
+    between its history row and the writer's ``last`` (or half way through its
+    profile rows) it would leave summary.json's last converged increment unrecorded
+    while the writer had recorded the one before."""
+    ours = {signal.SIGINT: signal.default_int_handler, signal.SIGTERM: terminate_as_interrupt}
+    held = [s for s, h in ours.items() if signal.getsignal(s) is h]
+    if threading.current_thread() is not threading.main_thread() or not held:
         yield
         return
     caught = []
-    previous = signal.signal(signal.SIGINT, lambda signum, frame: caught.append(signum))
+    previous = {s: signal.signal(s, lambda signum, frame: caught.append(signum)) for s in held}
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, previous)
+        for s, handler in previous.items():
+            signal.signal(s, handler)
     if caught:
-        raise KeyboardInterrupt
+        raise KeyboardInterrupt(*([TERMINATED] if caught[0] == signal.SIGTERM else []))
 
 
 # the driver's position and the writer's, after the last converged increment; the

@@ -55,7 +55,7 @@ class State:
     sigma_n_bar: np.ndarray | None = None
     fields: dict | None = field(default=None, repr=False)
     # the critical eigenvalue of the tangent when this increment was reached by a
-    # branch switch at a bifurcation (increments.py), else nan
+    # branch switch at a bifurcation (solver.recoveries.BranchSwitch), else nan
     branch_eigenvalue: float = float("nan")
     # the wall values are read above this z_bar only: the 2D outlet corner is a
     # stress singularity (-inf: everywhere, the slice models)

@@ -9,12 +9,17 @@ gmsh 2.2 ASCII, which the model reads through meshio; element size ``h`` at the
 free surface, ``h * outlet_ratio`` at the outlet.
 
     pip install gmsh
-    python meshes/make_wedge_gmsh.py --theta-w 30 --z1 1 --z2 5 --h 0.15 -o wedge.msh
+    python meshes/make_wedge_gmsh.py --case examples/wedge2d.toml -o wedge.msh
     fem-hopper run examples/wedge2d.toml --mesh wedge.msh --out results/gmsh
+
+``--case CASE`` takes the hopper's theta_w, z1 and z2 from the case file, so that the
+mesh fits it (the 2D model refuses a mesh that does not); without it the geometry is
+``--theta-w``, ``--z1`` and ``--z2`` (30 deg, 1 m, 5 m).
 """
 
 import argparse
 import math
+import sys
 
 import gmsh
 
@@ -49,16 +54,52 @@ def make(theta_w, z1, z2, h, path, outlet_ratio=0.4):
         gmsh.finalize()
 
 
+# the default element size at the surface, as a fraction of the hopper's height
+H_FRACTION = 0.0375
+DEFAULTS = {"theta_w": 30.0, "z1": 1.0, "z2": 5.0}
+
+
+def _geometry(args):
+    """theta_w, z1, z2, h from --case or the geometry flags (not both)."""
+    flags = {k: getattr(args, k) for k in ("theta_w", "z1", "z2")}
+    if args.case:
+        given = [k for k, v in flags.items() if v is not None]
+        if given:
+            print(f"error: --case {args.case} gives the geometry: no "
+                  f"--{given[0].replace('_', '-')} with it", file=sys.stderr)
+            sys.exit(2)
+        from fem_hopper.case import load_case
+        from fem_hopper.errors import CaseError
+        try:
+            case = load_case(args.case, mesh_file=False)
+        except CaseError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            sys.exit(2)
+        flags = {"theta_w": case.theta_w, "z1": case.z1, "z2": case.z2}
+    else:
+        flags = {k: DEFAULTS[k] if v is None else v for k, v in flags.items()}
+    h = args.h if args.h is not None else H_FRACTION * (flags["z2"] - flags["z1"])
+    if not h > 0:
+        print(f"error: --h {h:g} is not > 0 (element size in metres)", file=sys.stderr)
+        sys.exit(2)
+    return flags["theta_w"], flags["z1"], flags["z2"], h
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--theta-w", type=float, default=30.0, help="wall angle [deg]")
-    ap.add_argument("--z1", type=float, default=1.0, help="apex to outlet [m]")
-    ap.add_argument("--z2", type=float, default=5.0, help="apex to free surface [m]")
-    ap.add_argument("--h", type=float, default=0.15, help="element size at the surface [m]")
+    ap.add_argument("--case", help="a case file: the mesh takes its theta_w, z1 and z2 "
+                    "(then no geometry flags)")
+    ap.add_argument("--theta-w", type=float, help="wall angle [deg] (default 30)")
+    ap.add_argument("--z1", type=float, help="apex to outlet [m] (default 1)")
+    ap.add_argument("--z2", type=float, help="apex to free surface [m] (default 5)")
+    ap.add_argument("--h", type=float, help="element size at the surface [m] "
+                    f"(default {H_FRACTION:g} (z2 - z1))")
     ap.add_argument("-o", "--output", default="wedge_gmsh.msh")
     args = ap.parse_args()
-    n = make(args.theta_w, args.z1, args.z2, args.h, args.output)
-    print(f"{args.output}: {n} triangles")
+    theta_w, z1, z2, h = _geometry(args)
+    n = make(theta_w, z1, z2, h, args.output)
+    print(f"{args.output}: {n} triangles (theta_w {theta_w:g} deg, z1 {z1:g} m, "
+          f"z2 {z2:g} m, h {h:g} m)")
 
 
 if __name__ == "__main__":

@@ -94,7 +94,8 @@ def test_check_prints_derived(case_file):
     assert r.returncode == 0
     # alpha1 = tan(60)/tan(30) = 3 exactly; k = 3 for phi = 30
     assert "alpha1" in r.stdout and " 3\n" in r.stdout
-    assert "slice theory assumptions hold: yes" in r.stdout
+    # the base case (mu = phi = 30) is outside mass flow, which check says
+    assert "slice theory assumptions hold: partly" in r.stdout
 
 
 def test_check_reports_invalid_theory(case_file):

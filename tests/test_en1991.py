@@ -51,6 +51,17 @@ def test_steep_shallow_boundary():
     assert above.n_filling == pytest.approx(n_en, rel=1e-12)
 
 
+def test_a_smooth_wall_has_the_limits_of_a_vanishing_friction():
+    """mu = 0: steep at every beta; F_f -> 1 (no wall friction carries no load), and
+    F_e with phi_wh = 0: eps = 0, (1 + sin phi)/(1 - sin phi cos 2 beta)."""
+    smooth = en_loads(30.0, 0.0, 30.0)
+    assert smooth.steep and smooth.F_filling == 1.0
+    assert smooth.F_discharge == pytest.approx(1.5 / (1 - 0.5 * 0.5), rel=1e-12)
+    near = en_loads(30.0, 1e-7, 30.0)
+    assert near.F_filling == pytest.approx(1.0, abs=1e-8)
+    assert near.F_discharge == pytest.approx(smooth.F_discharge, rel=1e-8)
+
+
 @pytest.mark.parametrize("theta_w,N", [(15.0, 15.0), (30.0, 15.0), (15.0, 5.0), (30.0, 5.0)])
 def test_fully_passive_slice_state_is_the_en_form(theta_w, N):
     """With F the passive F of the slice model, F = k/(1 - tan(mu) tan(theta_w)), the EN

@@ -19,7 +19,7 @@ import pytest
 import fem_hopper
 
 PACKAGE = Path(fem_hopper.__file__).resolve().parent
-RANK = {"errors": 0, "state": 0, "material": 0, "case": 1, "solver": 1, "post": 1,
+RANK = {"errors": 0, "state": 0, "material": 0, "starters": 0, "case": 1, "solver": 1, "post": 1,
         "theory": 2, "model1d": 3, "wedge": 3, "admission": 4, "run": 5, "output": 6,
         "checks": 7, "session": 8, "studies": 9, "verify": 10, "cli": 11, "__main__": 12,
         "__init__": 13}

@@ -71,6 +71,53 @@ def test_bad_meshes_are_named_before_solving(case_file, tmp_path):
         assert not (tmp_path / "o").exists()      # refused before anything is written
 
 
+def _broken_meshes(tmp_path):
+    """(file, what the error must say) for meshes that cannot be read."""
+    good = tmp_path / "good.msh"
+    write_mesh(wedge_mesh(30.0, 1.0, 3.0, 0.5, half=True), good)
+    text = good.read_bytes()
+    files = {"case.msh.toml": (b"[hopper]\n", "is not a gmsh .msh file"),
+             "empty.msh": (b"", "is empty"),
+             "truncated.msh": (text[: len(text) // 2], "truncated, corrupt or not a mesh"),
+             "garbage.msh": (bytes(range(256)) * 40, "truncated, corrupt or not a mesh")}
+    out = []
+    for name, (data, message) in files.items():
+        (tmp_path / name).write_bytes(data)
+        out.append((tmp_path / name, message))
+    # a mesh for another hopper: the wall at 30 deg, z 1-5, for a case at 22 deg, z 1-3
+    other = tmp_path / "other.msh"
+    write_mesh(wedge_mesh(22.0, 1.0, 5.0, 0.5, half=True), other)
+    out.append((other, ("does not fit the case's hopper: z from 1 to 5 m against z1 = 1, "
+                        "z2 = 3 m; its wall at 22 deg against theta_w = 30 deg")))
+    return out
+
+
+def test_an_unreadable_or_misfitting_mesh_is_refused_by_name(case_file, tmp_path):
+    case = case_file(**WEDGE_2D)
+    (tmp_path / "o").mkdir()
+    (tmp_path / "o" / "mine.txt").write_text("kept")
+    for mesh, message in _broken_meshes(tmp_path):
+        for args in (("run", case, "--mesh", mesh, "--out", tmp_path / "o", "--force",
+                      "--quiet"), ("check", case, "--mesh", mesh)):
+            r = cli(*args)
+            assert r.returncode == 2, (args, r.stderr)
+            line = next(x for x in r.stderr.splitlines() if x.startswith("error:"))
+            assert message in line and str(mesh.name) in line, line
+            assert "Traceback" not in r.stderr and "warning" not in r.stderr
+        # refused before --force touched the folder
+        assert (tmp_path / "o" / "mine.txt").read_text() == "kept"
+
+
+def test_check_reads_the_mesh_it_is_given(case_file, tmp_path):
+    mesh = tmp_path / "m.msh"
+    made = wedge_mesh(30.0, 1.0, 3.0, 0.4, half=True)
+    write_mesh(made, mesh)
+    r = cli("check", case_file(**WEDGE_2D), "--mesh", mesh)
+    assert r.returncode == 0, r.stderr
+    n = len(made.cells_dict["triangle"])
+    assert f"--model 2d: runs; mesh {mesh}: {n} triangles (half wedge" in r.stdout
+
+
 def test_run_takes_a_mesh_on_the_command_line(case_file, tmp_path):
     mesh = tmp_path / "m.msh"
     write_mesh(wedge_mesh(30.0, 1.0, 3.0, 0.4, half=True), mesh)
@@ -110,8 +157,15 @@ def test_progress_counts_increments_not_steps_of_a_total():
         progress(state)
     line = err.getvalue()
     # 462 increments after cut-backs of a plan of 209: no "462/209"
-    assert "462/209" not in line and "increment   462 (209 planned)" in line
+    assert "462/209" not in line and "increment   462 (209 planned, cut steps add more)" in line
     assert "u1_bar = 30 of 60" in line
+    within = Progress(False, 500, 60.0)
+    within.t0 -= 2.0
+    within.last -= 2.0
+    err = io.StringIO()
+    with redirect_stderr(err):
+        within(state)
+    assert "increment   462 (of 500 planned)" in err.getvalue()
     quiet = Progress(True, 209, 60.0)
     quiet.t0 = time.perf_counter() - 2.0
     err = io.StringIO()
@@ -138,7 +192,7 @@ def test_progress_is_a_bar_on_a_terminal_and_quiet_when_asked():
     progress.close()
     text = tty.getvalue()
     assert "u1_bar 30/60" in text and "increment 7" in text and "newton 4" in text
-    assert "(20 planned)" not in text        # the bar, not the log line
+    assert "planned" not in text        # the bar, not the log line
     for quiet in (True, False):
         tty = _Terminal()
         with Bar(3, "verify", quiet=quiet, stream=tty) as bar:
@@ -229,3 +283,30 @@ def test_mesh_writes_the_cases_own_mesh_without_o(tmp_path):
     plain = write_case(tmp_path / "plain.toml", merged(**WEDGE_2D))
     r = cli("mesh", plain)
     assert r.returncode == 2 and "-o FILE" in r.stderr and len(r.stderr.splitlines()) == 1
+
+
+def test_values_that_read_as_another_unit_warn(case_file):
+    # E = 15 meant as MPa; theta_w = 0.384 meant as radians
+    r = cli("check", case_file(material={"E": 15.0, "gamma": 14500.0},
+                               hopper={"theta_w": 0.384}))
+    assert r.returncode == 0, r.stderr
+    warnings = [x for x in r.stderr.splitlines() if x.startswith("warning:")]
+    assert any("[hopper] theta_w = 0.384 deg is below 1 deg" in w and "22 deg" in w
+               for w in warnings), r.stderr
+    assert any("[material] E = 15 Pa is below 1 kPa" in w for w in warnings), r.stderr
+    # normalised units (E = gamma = z1 = 1) and a smooth wall (mu = 0) are plausible
+    r = cli("check", case_file(material={"E": 1.0, "gamma": 1.0},
+                               hopper={"wall_friction": 0.0}))
+    assert r.returncode == 0 and "below 1" not in r.stderr, r.stderr
+
+
+def test_the_seed_case_says_once_that_it_is_outside_mass_flow():
+    r = cli("check", ROOT / "examples" / "seed.toml")
+    assert "slice theory assumptions hold: partly" in r.stdout
+    assert "FUNNEL FLOW" in r.stdout and "outside mass flow" in r.stderr
+
+
+def test_version():
+    from importlib.metadata import version
+    r = cli("--version")
+    assert r.returncode == 0 and r.stdout.strip() == f"fem-hopper {version('fem-hopper')}"

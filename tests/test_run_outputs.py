@@ -38,10 +38,14 @@ def test_run_writes_the_contract(case_file, tmp_path, model):
     assert tuple(hist[0]) == HISTORY_COLUMNS
     assert float(hist[-1]["u1_bar"]) == 12.0
     # the Newton statistics are those of history.csv's rows, filling included
+    # (the theory is closed form: no Newton, and none counted)
     newton, its = summary["newton"], [int(h["iterations"]) for h in hist]
-    assert newton["increments"] == len(hist) and newton["iterations"] == sum(its)
-    assert newton["max_iterations"] == max(its)
-    assert newton["mean_iterations"] == pytest.approx(sum(its) / len(hist), rel=1e-12)
+    if model == "theory":
+        assert newton is None and set(its) == {0}
+    else:
+        assert newton["increments"] == len(hist) and newton["iterations"] == sum(its)
+        assert newton["max_iterations"] == max(its)
+        assert newton["mean_iterations"] == pytest.approx(sum(its) / len(hist), rel=1e-12)
     if model == "theory":
         # passive_fraction (the zone samples integrated along z) against the theory's
         # own interfaces: P'' on [1, xi], P' on [eta, N]. The samples include every
@@ -105,6 +109,7 @@ def test_failure_part_way_keeps_finished_increments(case_file, tmp_path):
     r = cli("run", case, "--out", out, "--quiet")
     assert r.returncode == 1
     assert "error: run failed at step" in r.stderr
+    assert f"continue it with: fem-hopper run --resume {out}" in r.stderr
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "failed"
     assert "failed after 0 cut-backs" in summary["reason"]
@@ -114,7 +119,10 @@ def test_failure_part_way_keeps_finished_increments(case_file, tmp_path):
     assert summary["stopped_at"].startswith(f"step {len(hist) + 1}")
 
 
-def test_ctrl_c_keeps_finished_increments(case_file, tmp_path):
+@pytest.mark.parametrize("sig, code, reason", [
+    (signal.SIGINT, 130, "interrupted by the user (Ctrl-C)"),
+    (signal.SIGTERM, 143, "terminated (SIGTERM)")], ids=["ctrl-c", "sigterm"])
+def test_ctrl_c_keeps_finished_increments(case_file, tmp_path, sig, code, reason):
     out = tmp_path / "out"
     case = case_file(discharge={"u1_bar_max": 300.0, "steps": 4000}, model={"elements": 400})
     # the child installs Python's KeyboardInterrupt handler itself: a shell that starts
@@ -130,11 +138,12 @@ def test_ctrl_c_keeps_finished_increments(case_file, tmp_path):
         if hist.exists() and len(hist.read_text().splitlines()) > 20:
             break
         time.sleep(0.05)
-    p.send_signal(signal.SIGINT)
+    p.send_signal(sig)
     _, err = p.communicate(timeout=60)
-    assert p.returncode == 130, err
+    assert p.returncode == code, err
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["status"] == "interrupted"
+    assert summary["status"] == "interrupted" and summary["reason"] == reason
+    assert f"continue it with: fem-hopper run --resume {out}" in err
     rows = read_csv(hist)
     assert len(rows) >= 20 and summary["last_converged"]["step"] == int(rows[-1]["step"])
     assert "Traceback" not in err
@@ -199,6 +208,8 @@ def test_a_stop_under_lowered_solver_limits_says_so(case_file, tmp_path):
             "(default 10)") in r.stderr
     assert "discharge increment is not unique" not in r.stderr
     assert json.loads((out / "summary.json").read_text())["status"] == "failed"
+    # stopped in its first increment: no checkpoint, so no --resume to suggest
+    assert not (out / "checkpoint.pkl").exists() and "--resume" not in r.stderr
 
 
 def test_check_regularisation_reports_the_half_viscosity_run(wedge_file, tmp_path):

@@ -57,12 +57,16 @@ def test_run_2d_writes_fields_that_pyvista_reads(wedge_file, tmp_path):
     for name in ("displacement", "stress", "sigma_1", "sigma_3",
                  "plastic_strain", "plastic_fraction"):
         assert name in grid.array_names
-    # the wall values on the wall polyline, part 1 of the PVD: no NaN padding, every
-    # point but the outlet corner's finite, and the same sigma_n as profiles.csv
+    # the wall values on the wall polyline, part 1 of the PVD: every point finite, the
+    # outlet corner (no pressure is read there: its node carries the outlet's reaction
+    # too) showing its neighbour's one-sided value, and the same sigma_n as profiles.csv
     wall = pv.read(out / "fields" / "wall_0001.vtu")
     sn = np.asarray(wall.point_data["sigma_n_bar"])
     assert np.asarray(wall.points)[:, 0].min() > 0   # a half mesh: the right wall only
-    assert np.isfinite(sn).sum() == sn.size - 1
+    assert np.isfinite(sn).all() and np.isfinite(wall.point_data["tau_w_bar"]).all()
+    zw = np.asarray(wall.point_data["z_bar"])
+    corner, above = np.argsort(zw)[:2]
+    assert sn[corner] == sn[above]
     assert wall.n_cells == (sn.size - 1) // 2 and "tau_w" in wall.array_names
     assert 'part="1" file="fields/wall_0001.vtu"' in (out / "fields.pvd").read_text()
     multi = pv.read(out / "fields.pvd")
@@ -71,11 +75,10 @@ def test_run_2d_writes_fields_that_pyvista_reads(wedge_file, tmp_path):
     last = [r for r in csv.DictReader((out / "profiles.csv").read_text().splitlines())
             if r["step"] == str(json.loads((out / "summary.json").read_text())
                                 ["last_converged"]["step"])]
-    zw, ok = np.asarray(wall.point_data["z_bar"]), np.isfinite(sn)
+    assert last and all(r["sigma_n_bar"] not in ("", "nan") for r in last)
     for r in last:
-        if r["sigma_n_bar"] not in ("", "nan"):
-            k = np.argmin(np.abs(zw - float(r["z_bar"])) + np.where(ok, 0, 1e9))
-            assert sn[k] == pytest.approx(float(r["sigma_n_bar"]), rel=1e-9, abs=1e-12)
+        k = np.argmin(np.abs(zw - float(r["z_bar"])))
+        assert sn[k] == pytest.approx(float(r["sigma_n_bar"]), rel=1e-9, abs=1e-12)
     frac = np.asarray(grid.cell_data["plastic_fraction"])
     assert frac.min() >= 0 and frac.max() <= 1 and frac.max() > 0
     assert (out / "plastic_0001.png").stat().st_size > 5000

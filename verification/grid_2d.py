@@ -210,7 +210,7 @@ def one_row(job):
     out = {"mesh": mesh, "theta_w": row["theta_w"], "mu": case.wall_friction,
            "wall_law": case.wall_law, "phi": row["phi"], "N": row["N"], "psi": row["psi"],
            **run_columns(model, states, seconds, stopped),
-           # increments that kept a contact set their re-solve did not settle
+           # increments whose last Newton iteration still changed the contact set
            "unsettled_increments": sum(not s.contact_settled for s, _ in states),
            # auto takes pardiso on the larger meshes where the fast extra is installed
            "linear_solver": model.solver.name}

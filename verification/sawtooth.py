@@ -19,7 +19,8 @@ the exact rate-independent wall pressure of a fully plastic section):
   of a wall segment force and of the total over the peak wall force
   (``fem_hopper.checks.half_viscosity_effect``).
 
-    python verification/sawtooth.py --jobs 2 --half --out verification/sawtooth.csv
+    python verification/sawtooth.py --meshes h,h/2 --jobs 2 --half \
+        --out verification/sawtooth.csv
     python verification/sawtooth.py --table verification/sawtooth.csv
     python verification/sawtooth.py --cases 0,1 --meshes h/4,h/8 --viscosities 0.2,0.5 \
         --jobs 2 --out verification/sawtooth_fine.csv    # the fine pair of the docs

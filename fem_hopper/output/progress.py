@@ -66,7 +66,10 @@ class Progress:
             return
         self.last = now
         prefix = f"{self.label}: " if self.label else ""
-        print(f"{prefix}increment {state.step:5d} ({self.total} planned)  {state.stage:12s} "
+        # cut steps add increments to the plan: past it, say so instead of "51 of 45"
+        plan = (f"of {self.total} planned" if state.step <= self.total
+                else f"{self.total} planned, cut steps add more")
+        print(f"{prefix}increment {state.step:5d} ({plan})  {state.stage:12s} "
               f"load = {state.load_factor:.3g}  u1_bar = {state.u1_bar:.5g} of "
               f"{self.u1_bar_max:.5g}  newton = {state.iterations}", file=out)
 

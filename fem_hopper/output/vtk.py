@@ -69,13 +69,31 @@ def wall_vtu_name(path):
     return path.with_name(path.name.replace("state_", "wall_", 1))
 
 
+def one_sided(values, z_bar):
+    """``values`` with each NaN (the 2D outlet corner, whose node carries the outlet's
+    reaction too, so that no wall pressure is read there) replaced by the value at the
+    nearest wall point that has one: the one-sided value the files show at the corner.
+    The wall forces leave the corner out instead (:mod:`fem_hopper.post.wall_forces`)."""
+    values = np.asarray(values, dtype=float)
+    ok = np.isfinite(values)
+    if ok.all() or not ok.any():
+        return values
+    z_bar = np.asarray(z_bar, dtype=float)
+    near = np.flatnonzero(ok)[np.abs(z_bar[ok][None, :] - z_bar[~ok][:, None]).argmin(1)]
+    out = values.copy()
+    out[~ok] = values[near]
+    return out
+
+
 def write_wall_vtu(path, case, wall):
     """The 2D wall as a quadratic polyline: sigma_n and tau in Pa and _bar
-    (compression positive, the wall pressure and the friction drag on the wall)."""
+    (compression positive, the wall pressure and the friction drag on the wall; the
+    outlet corner shows its one-sided value, :func:`one_sided`)."""
     sc = case.stress_scale
     pd = wall["point_data"]
-    data = {"sigma_n": pd["sigma_n_bar"] * sc, "sigma_n_bar": pd["sigma_n_bar"],
-            "tau_w": pd["tau_w_bar"] * sc, "tau_w_bar": pd["tau_w_bar"], "z_bar": pd["z_bar"]}
+    sn, tw = (one_sided(pd[k], pd["z_bar"]) for k in ("sigma_n_bar", "tau_w_bar"))
+    data = {"sigma_n": sn * sc, "sigma_n_bar": sn, "tau_w": tw * sc, "tau_w_bar": tw,
+            "z_bar": pd["z_bar"]}
     meshio.write(str(path), meshio.Mesh(np.asarray(wall["points"]) * case.z1, wall["cells"],
                                         point_data=data))
 

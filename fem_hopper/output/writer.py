@@ -37,7 +37,7 @@ import numpy as np
 
 from ..post.wall_forces import SEGMENTS, wall_forces, wall_totals
 from ..theory.derived import derived
-from .vtk import write_pvd, write_vtu
+from .vtk import one_sided, write_pvd, write_vtu
 
 HISTORY_COLUMNS = ("step", "stage", "u1", "u1_bar", "load_factor", "iterations", "residual",
                    "eta_bar", "xi_bar", "sigma_n_max_bar", "z_bar_at_sigma_n_max",
@@ -78,9 +78,10 @@ def prepare_out_dir(out, force, own=None):
 
 
 def wall_values(case, state):
-    """Dimensional and normalised profile columns of one State (dict of arrays)."""
+    """Dimensional and normalised profile columns of one State (dict of arrays); the
+    2D outlet corner's sigma_n and tau_w are the one-sided values (:func:`one_sided`)."""
     sc, dsc = case.stress_scale, case.displacement_scale
-    sn = state.wall_pressure(case.wall_factor)
+    sn = one_sided(state.wall_pressure(case.wall_factor), state.z_bar)
     tw = case.tan_mu * sn
     return {
         "z": state.z_bar * case.z1, "z_bar": state.z_bar,
@@ -286,7 +287,8 @@ class RunWriter:
             "reason": reason, "stopped_at": where,
             "elapsed_seconds": time.perf_counter() - self.t0,
             "case": _echo(self.case, self.kind), "derived": derived(self.case),
-            "newton": newton,
+            # the theory is closed form: no Newton iterations to count
+            "newton": newton if self.kind != "theory" else None,
             "last_converged": self.history[-1] if self.history else None,
             "recorded_u1_bar": [s.u1_bar for s, _ in self.recorded],
             "key_results": key_results or {},

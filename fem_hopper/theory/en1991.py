@@ -81,13 +81,15 @@ def lateral_ratio(phi):
 
 
 def is_steep(beta, mu_h, K):
-    """EN 1991-4 (6.1): steep when tan(beta) < (1 - K)/(2 mu_h)."""
-    return math.tan(math.radians(beta)) < (1 - K) / (2 * mu_h)
+    """EN 1991-4 (6.1): steep when tan(beta) < (1 - K)/(2 mu_h), written without the
+    division (a smooth wall, mu_h = 0, is steep at every beta)."""
+    return 2 * mu_h * math.tan(math.radians(beta)) < 1 - K
 
 
 def filling_factor(beta, mu, b=B_FACTOR):
-    """F_f = 1 - b/(1 + tan(beta)/mu) (steep filling; shallow with mu = mu_heff)."""
-    return 1 - b / (1 + math.tan(math.radians(beta)) / mu)
+    """F_f = 1 - b/(1 + tan(beta)/mu) (steep filling; shallow with mu = mu_heff), as
+    1 - b mu/(mu + tan(beta)) so that a smooth wall (mu = 0) gives its limit 1."""
+    return 1 - b * mu / (mu + math.tan(math.radians(beta)))
 
 
 def discharge_factor(beta, mu_h, phi):

@@ -106,26 +106,89 @@ def wedge_mesh_for_case(case, h: float | None = None, half: bool = True) -> mesh
     return wedge_mesh(case.theta_w, case.z1, case.z2, h, half)
 
 
-def _quiet_load(path):
-    """MeshTri.load, without the blank line meshio's gmsh reader prints.
+# a mesh fits its case where its outlet, surface and wall lie within this fraction of
+# the hopper's height (z2 - z1) of the case's: gmsh and `fem-hopper mesh` put their
+# nodes on the geometry to round-off, a mesh for another hopper misses by far more
+FIT_TOLERANCE = 1e-3
 
-    A file without triangles is refused first, by name: gmsh keeps only the
-    elements of physical groups, so a mesh saved without a physical surface has
-    its boundary lines and no triangles, and skfem's own message ("Failure to parse
-    tags from meshio") does not say that.
-    """
+
+def _read(path):
+    """meshio.Mesh of a gmsh file, or a ValueError that names the file and says in
+    words what is wrong with it (meshio's own messages speak of arrays and codecs)."""
+    path = Path(path)
+    if path.suffix != ".msh":
+        raise ValueError(f"mesh {path} is not a gmsh .msh file (the 2D model reads gmsh "
+                         "meshes with named physical groups)")
+    if path.stat().st_size == 0:
+        raise ValueError(f"mesh {path} is empty")
+    try:
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+            raw = meshio.read(str(path), file_format="gmsh")
+    # meshio raises anything from IndexError to a codec error, and exits (SystemExit)
+    # on a file it cannot parse at all
+    except (Exception, SystemExit) as exc:  # noqa: BLE001 (see above)
+        raise ValueError(f"mesh {path} cannot be read as a gmsh file: it is truncated, "
+                         f"corrupt or not a mesh ({type(exc).__name__})") from None
+    if not any(c.type == "triangle" and len(c.data) for c in raw.cells):
+        # gmsh keeps only the elements of physical groups, so a mesh saved without a
+        # physical surface has its boundary lines and no triangles
+        found = ", ".join(sorted({c.type for c in raw.cells})) or "none"
+        raise ValueError(f"mesh {path} has no triangles (cells found: {found}); gmsh "
+                         "saves only the elements of physical groups: add a physical "
+                         "surface for the hopper")
+    return raw
+
+
+def _quiet_load(path):
+    """MeshTri of a gmsh file (checked by :func:`_read` first), without the blank
+    line meshio's gmsh reader prints."""
+    _read(path)
     with contextlib.redirect_stdout(io.StringIO()):
-        raw = meshio.read(str(path))
-        if not any(c.type == "triangle" and len(c.data) for c in raw.cells):
-            found = ", ".join(sorted({c.type for c in raw.cells})) or "none"
-            raise ValueError(f"mesh {path} has no triangles (cells found: {found}); gmsh "
-                             "saves only the elements of physical groups: add a physical "
-                             "surface for the hopper")
-        return MeshTri.load(str(path))
+        try:
+            return MeshTri.load(str(path))
+        # skfem's tag parsing fails in its own ways on a mesh meshio could read
+        except Exception as exc:  # noqa: BLE001
+            raise ValueError(f"mesh {path} cannot be read as a triangle mesh with "
+                             f"boundaries ({type(exc).__name__}: {exc})") from None
+
+
+def misfit(mesh: MeshTri, case: Case) -> str:
+    """How a mesh in metres misses the case's hopper ("" when it fits).
+
+    The mesh has a ``wall`` boundary (:func:`load_mesh` checks the names first).
+    The outlet and surface heights must be z1 and z2, every wall node on
+    |x| = z tan(theta_w), and the mesh either the whole wedge (symmetric about x = 0)
+    or its right half (nothing left of the axis x = 0), each within
+    ``FIT_TOLERANCE (z2 - z1)``.
+    """
+    tol = FIT_TOLERANCE * (case.z2 - case.z1)
+    x, z = mesh.p
+    out = []
+    if abs(z.min() - case.z1) > tol or abs(z.max() - case.z2) > tol:
+        out.append(f"z from {z.min():.4g} to {z.max():.4g} m against z1 = {case.z1:g}, "
+                   f"z2 = {case.z2:g} m")
+    wall = np.unique(mesh.facets[:, mesh.boundaries["wall"]])
+    tan_w = math.tan(math.radians(case.theta_w))
+    off = np.abs(np.abs(x[wall]) - z[wall] * tan_w)
+    if off.max() > tol:
+        angle = np.degrees(np.median(np.arctan2(np.abs(x[wall]), z[wall])))
+        out.append(f"its wall at {angle:.3g} deg against theta_w = {case.theta_w:g} deg")
+    elif x.min() < -tol and abs(x.min() + x.max()) > tol:
+        out.append(f"x from {x.min():.4g} to {x.max():.4g} m: neither the whole wedge nor "
+                   "its right half")
+    if not out:
+        return ""
+    return (f"it does not fit the case's hopper: {'; '.join(out)} (tolerance "
+            f"{FIT_TOLERANCE:g} of z2 - z1 = {tol:.3g} m); make one for this case with "
+            "fem-hopper mesh CASE")
 
 
 def load_mesh(case: Case, h: float | None = None, half: bool = True) -> MeshTri:
-    """The case's mesh in normalised coordinates: ``[model] mesh`` or a generated one."""
+    """The case's mesh in normalised coordinates: ``[model] mesh`` or a generated one.
+
+    A file is refused (ValueError naming it) when it cannot be read, lacks a
+    boundary the model needs, or does not fit the case (:func:`misfit`).
+    """
     if case.mesh:
         mesh = _quiet_load(case.mesh)
     else:
@@ -142,4 +205,7 @@ def load_mesh(case: Case, h: float | None = None, half: bool = True) -> MeshTri:
         raise ValueError(f"mesh {case.mesh or '<generated>'} has no boundary named "
                          f"'{missing[0]}' (boundaries found: {found}; needs wall, outlet, "
                          "surface and, for a half model, axis)")
+    problem = misfit(mesh, case)
+    if problem:
+        raise ValueError(f"mesh {case.mesh or '<generated>'}: {problem}")
     return mesh.scaled(1.0 / case.z1) if case.z1 != 1.0 else mesh
