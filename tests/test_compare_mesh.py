@@ -97,7 +97,7 @@ def test_compare_check_mesh_states_what_the_two_runs_wrote(wedge_file, tmp_path)
     seg = [np.abs(b[u] - a[u]).max() / np.abs(a[u]).max() for u in a]
     tot = [abs(b[u].sum() - a[u].sum()) / a[u].sum() for u in a]
     md = (out / "comparison.md").read_text()
-    verdict = md[md.index("## Verdict"):md.index("| state |")]
+    verdict = md[md.index("## Zone by zone"):md.index("| state |")]
     line = next(x for x in verdict.splitlines() if x.startswith("* **2D mesh effect**"))
     assert f"{coarse['triangles']} -> {fine['triangles']} triangles" in line
     # the verdict prints percentages to two decimals: half a unit of the last, 5e-5

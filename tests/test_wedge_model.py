@@ -6,6 +6,7 @@ a case again (test_checks.py).
 
 import json
 import math
+import re
 
 import meshio
 import numpy as np
@@ -68,9 +69,11 @@ def test_run_2d_writes_fields_that_pyvista_reads(wedge_file, tmp_path):
     corner, above = np.argsort(zw)[:2]
     assert sn[corner] == sn[above]
     assert wall.n_cells == (sn.size - 1) // 2 and "tau_w" in wall.array_names
-    assert 'part="1" file="fields/wall_0001.vtu"' in (out / "fields.pvd").read_text()
-    multi = pv.read(out / "fields.pvd")
-    assert multi.n_blocks == 2
+    # the PVD's timestep is a multiblock with named blocks
+    assert 'file="fields/state_0001.vtm"' in (out / "fields.pvd").read_text()
+    blocks = pv.read(out / "fields.pvd")[0]
+    assert blocks.keys() == ["hopper", "wall"]
+    assert blocks["wall"].n_points == wall.n_points and blocks["hopper"].n_cells == grid.n_cells
     import csv
     last = [r for r in csv.DictReader((out / "profiles.csv").read_text().splitlines())
             if r["step"] == str(json.loads((out / "summary.json").read_text())
@@ -151,7 +154,7 @@ def test_compare_writes_the_three_models_side_by_side(wedge_file, tmp_path):
     md = (out / "comparison.md").read_text()
     assert "Does the 2D stress depend on z alone?" in md
     # the verdict leads: one line a zone, before the tables
-    verdict = md[md.index("## Verdict"):md.index("| state |")]
+    verdict = md[md.index("## Zone by zone"):md.index("| state |")]
     for zone in ("Body of the wall", "Top quarter", "Near the outlet", "Segment forces",
                  "Overpressure"):
         assert zone in verdict
@@ -164,6 +167,17 @@ def test_compare_writes_the_three_models_side_by_side(wedge_file, tmp_path):
     totals = [sum(float(x["N_bar_2d"]) for x in seg if x["state"] == k)
               / sum(float(x["N_bar_theory"]) for x in seg if x["state"] == k) for k in "01"]
     assert f"total wall force 2D / theory {min(totals):.3f} to {max(totals):.3f}" in verdict
+    # the paragraph before them answers the question, from the same CSV: 2D / 1D totals
+    lead = md[:md.index("## Zone by zone")]
+    assert lead.index("**Does vertical flow hold here?**") < lead.index("**How sure")
+    ratio = [sum(float(x["N_bar_2d"]) for x in seg if x["state"] == k)
+             / sum(float(x["N_bar_1d"]) for x in seg if x["state"] == k) for k in "01"]
+    said = re.search(r"total wall force of the 2D wedge is ([\d.]+)% of the 1D slice's "
+                     r"\(([\d.]+)% to ([\d.]+)%\)", lead)
+    # percentages printed to whole units (a tenth near 100 %): half a unit, 0.005
+    for got, want in zip(said.groups(), (np.median(ratio), min(ratio), max(ratio))):
+        assert float(got) / 100 == pytest.approx(want, abs=0.005)
+    assert "mesh effect was not measured" in lead
     assert (out / "compare_0001.png").stat().st_size > 1000
     # each model's own run folder, as `fem-hopper run` writes it: its summary is the
     # model's, and the compare's sigma_n at the recorded states is the run's own

@@ -1,5 +1,6 @@
 """The VTU/PVD files of a run, for ParaView: one VTU per recorded State, the 2D wall
-as its own polyline, and the collection (``fields.pvd``) with u1_bar as time.
+as its own polyline (the two joined by a multiblock .vtm, blocks ``hopper`` and
+``wall``), and the collection (``fields.pvd``) with u1_bar as time.
 
 Compression positive in every field; ``stress_tension_positive`` is the same tensor
 negated, for ParaView's tensor filters. Fields without ``_bar`` are SI (m, Pa).
@@ -61,6 +62,20 @@ def _write_vtu_2d(path, case, fields):
                                         fields["cells"], point_data=data, cell_data=cells))
     if "wall" in fields:
         write_wall_vtu(wall_vtu_name(path), case, fields["wall"])
+        write_blocks(Path(path).with_suffix(".vtm"), Path(path).name,
+                     wall_vtu_name(path).name)
+
+
+def write_blocks(path, hopper, wall):
+    """A multiblock file (.vtm) of one 2D state: block ``hopper`` (the triangles' VTU)
+    and block ``wall`` (the wall polyline's), so that ParaView and pyvista name them."""
+    Path(path).write_text("\n".join([
+        '<?xml version="1.0"?>',
+        '<VTKFile type="vtkMultiBlockDataSet" version="1.0" byte_order="LittleEndian">',
+        "  <vtkMultiBlockDataSet>",
+        f'    <DataSet index="0" name="hopper" file="{hopper}"/>',
+        f'    <DataSet index="1" name="wall" file="{wall}"/>',
+        "  </vtkMultiBlockDataSet>", "</VTKFile>", ""]))
 
 
 def wall_vtu_name(path):
@@ -99,17 +114,16 @@ def write_wall_vtu(path, case, wall):
 
 
 def write_pvd(path, records, out=None):
-    """The collection of the recorded states, one timestep (u1_bar) each: part 0 the
-    state's VTU, part 1 its wall polyline where one was written (2D, ``out`` given:
-    ParaView opens the two parts as one multiblock dataset)."""
+    """The collection of the recorded states, one timestep (u1_bar) each: the
+    state's VTU, or in 2D (``out`` given, where :func:`write_blocks` wrote one) its
+    multiblock file, blocks ``hopper`` and ``wall``."""
     lines = ['<?xml version="1.0"?>',
              '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">',
              "  <Collection>"]
     for u, name in records:
+        blocks = Path(name).with_suffix(".vtm")
+        if out is not None and (Path(out) / blocks).exists():
+            name = blocks.as_posix()
         lines.append(f'    <DataSet timestep="{u:.12g}" group="" part="0" file="{name}"/>')
-        wall = wall_vtu_name(name)
-        if out is not None and wall != Path(name) and (Path(out) / wall).exists():
-            lines.append(f'    <DataSet timestep="{u:.12g}" group="" part="1" '
-                         f'file="{wall.as_posix()}"/>')
     lines += ["  </Collection>", "</VTKFile>", ""]
     Path(path).write_text("\n".join(lines))

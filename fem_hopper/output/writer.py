@@ -35,6 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..post.key_loads import key_loads
 from ..post.wall_forces import SEGMENTS, wall_forces, wall_totals
 from ..theory.derived import derived
 from .vtk import one_sided, write_pvd, write_vtu
@@ -42,7 +43,8 @@ from .vtk import one_sided, write_pvd, write_vtu
 HISTORY_COLUMNS = ("step", "stage", "u1", "u1_bar", "load_factor", "iterations", "residual",
                    "eta_bar", "xi_bar", "sigma_n_max_bar", "z_bar_at_sigma_n_max",
                    "sigma_n_xi_bar", "sigma_z_bottom_bar", "passive_fraction",
-                   "N_bar_wall", "T_bar_wall", "sigma_n_segment_max_bar", "plastic_fraction")
+                   "N_bar_wall", "T_bar_wall", "sigma_n_segment_max_bar",
+                   "z_bar_at_sigma_n_segment_max", "plastic_fraction")
 WALL_FORCE_COLUMNS = ("step", "u1_bar", "segment", "z_bar_lo", "z_bar_hi", "N_bar", "T_bar")
 AXIS_COLUMNS = ("step", "u1_bar", "z", "z_bar", "sigma_z", "sigma_x", "tau_xz", "sigma_z_bar",
                 "sigma_x_bar", "tau_xz_bar")
@@ -111,7 +113,8 @@ def history_row(case, state):
         "sigma_n_max_bar": float(sn[i]), "z_bar_at_sigma_n_max": float(state.z_bar[i]),
         "sigma_n_xi_bar": sn_xi, "sigma_z_bottom_bar": state.sigma_z_bottom_bar,
         "passive_fraction": passive_fraction(state.z_bar[ok], state.zone[ok]),
-        **dict(zip(("N_bar_wall", "T_bar_wall", "sigma_n_segment_max_bar"),
+        **dict(zip(("N_bar_wall", "T_bar_wall", "sigma_n_segment_max_bar",
+                    "z_bar_at_sigma_n_segment_max"),
                    wall_totals(case, state))),
         # 2D: of the section's area; slice models: of the wall length (passive or active)
         "plastic_fraction": state.plastic_fraction if math.isfinite(state.plastic_fraction)
@@ -285,6 +288,9 @@ class RunWriter:
         summary = {
             "title": self.case.title, "model": self.kind, "status": status,
             "reason": reason, "stopped_at": where,
+            # what a user reads first: the loads, in SI and _bar (of the increments
+            # written, when the run stopped)
+            "results": key_loads(self.case, self.kind, self.history),
             "elapsed_seconds": time.perf_counter() - self.t0,
             "case": _echo(self.case, self.kind), "derived": derived(self.case),
             # the theory is closed form: no Newton iterations to count

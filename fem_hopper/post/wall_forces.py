@@ -118,7 +118,10 @@ def segment_means(case, forces):
 
 
 def wall_totals(case, state):
-    """(N_bar total, T_bar total, the largest segment mean sigma_n_bar) of one State."""
+    """(N_bar total, T_bar total, the largest segment mean sigma_n_bar, that segment's
+    mid-height z_bar) of one State."""
     forces = wall_forces(case, state)
     N, T = forces[2], forces[3]
-    return float(N.sum()), float(T.sum()), float(segment_means(case, forces)[2].max())
+    lo, hi, mean = segment_means(case, forces)
+    i = int(np.argmax(mean))
+    return float(N.sum()), float(T.sum()), float(mean[i]), float(0.5 * (lo[i] + hi[i]))

@@ -22,6 +22,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..case import Case, with_overrides
+from ..checks.regularisation import GRID_ONE_PERCENT, GRID_TWICE_INCREMENTS
 from ..errors import CaseError
 from ..output.plots import plot_compare
 from ..output.progress import Progress
@@ -32,6 +33,7 @@ from ..theory.radial import radial_field
 from ..theory.slice_theory import SliceTheory
 from ..wedge.model import WedgeFE
 from . import compare_mesh
+from .compare_answer import answer
 from .compare_report import (
     MODELS,
     RADIAL_WINDOW,
@@ -172,8 +174,10 @@ def run_compare(case: Case, out, quiet: bool = True, check_mesh: bool = False) -
     corner = res["2d"].states[0].corner_z_bar if res["2d"].states else float("nan")
     lines = verdict(case, table, {m: res[m].peaks for m in MODELS}, corner, mesh)
     settings = settings_2d(res["2d"].summary)
+    noise = max(GRID_ONE_PERCENT, GRID_TWICE_INCREMENTS) or None
+    lead = answer(case, table, None if mesh is None else mesh[0], noise)
     write_md(case, out, table, {m: res[m].why for m in MODELS}, corner, res["2d"].switches, lines,
-             None if mesh is None else mesh[0], settings)
+             None if mesh is None else mesh[0], settings, lead)
     return table
 
 

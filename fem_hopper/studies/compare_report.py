@@ -167,13 +167,13 @@ def settings_2d(summary: dict) -> str:
 
 
 def write_md(case, out, table, failures, corner, switches=(), verdict=(), mesh_rows=None,
-             settings=""):
+             settings="", lead=()):
     lines = [f"# Slice theory, 1D and 2D on {case.title or case.source}", "",
              (f"theta_w = {case.theta_w:g} deg, mu = {case.wall_friction:g} deg, "
              f"phi = {case.phi:g} deg, nu = {case.nu:g}, N = {case.N:g}. Normalised units "
              "(sigma_bar = sigma/(gamma z1)), compression positive. 2D differences and "
              f"peaks over z_bar > {corner:g}: the outlet corner is singular.{settings}"), ""]
-    lines += ["## Verdict", "", *verdict, ""]
+    lines += [*lead, "", "## Zone by zone, against the slice theory", "", *verdict, ""]
     lines += [("Each model's own run, as `fem-hopper run` writes it (summary.json, "
                "history.csv, wall_forces.csv, fields.pvd, plots), is in "
                + ", ".join(f"`{m}/`" for m in MODELS) + "."), ""]
@@ -187,8 +187,11 @@ def write_md(case, out, table, failures, corner, switches=(), verdict=(), mesh_r
                    "`branch_switches`) "
                    "at u1_bar = "
                    + ", ".join(f"{u:.4g}" for u in switches) + "."), ""]
-    lines += [("| state | u1_bar | 1D vs theory | 2D vs theory | 2D vs 1D | peak theory (z) "
-              "| peak 1D (z) | peak 2D (z) |"),
+    lines += [("The pointwise differences below are not the ones to read for 2D: its "
+               "pointwise sigma_n is a saw-tooth that does not converge with the mesh; its "
+               "segment forces (above, and `comparison_wall_forces.csv`) do."), "",
+              ("| state | u1_bar | 1D vs theory | 2D vs theory (pointwise) | 2D vs 1D "
+               "(pointwise) | peak theory (z) | peak 1D (z) | peak 2D, pointwise (z) |"),
               "|---|---|---|---|---|---|---|---|"]
     for r in table:
         pk = " | ".join(f"{r['peak'][m][0]:.4g} ({r['peak'][m][1]:.3g})" for m in MODELS)
