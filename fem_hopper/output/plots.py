@@ -8,7 +8,9 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
+import meshio
 import numpy as np
+from matplotlib.lines import Line2D
 from matplotlib.ticker import LogLocator, NullFormatter, ScalarFormatter
 
 from ..post.wall_forces import segment_mean_pressure
@@ -62,30 +64,42 @@ def plot_state(case, state, path, kind):
 
 
 def plot_sigma_n(case, states, path, kind, reference=None):
-    """Wall pressure sigma_n_bar(z_bar) for every recorded state (optional reference,
-    drawn black dashed on top: where the FE and the theory agree it would hide)."""
+    """Wall pressure sigma_n_bar(z_bar) of every recorded state, one colour a state, its
+    slice-theory curve (``reference``) dashed in the same colour; in 2D the pointwise
+    values thin and the segment means (the loads that converge) as thick steps. The
+    legend lists the states, then what each line style is, then the fixed references
+    (the radial stress field, EN 1991-4), always in that order."""
     fig, ax = plt.subplots(figsize=(8.0, 6))
     _shade_corner(ax, states[0])
+    p2 = states[0].wall_p2
     for i, s in enumerate(states):
-        # 2D: the pointwise saw-tooth thin, the segment means (the loads that converge) thick
-        ax.plot(s.wall_pressure(case.wall_factor), s.z_bar, color=f"C{i % 10}",
-                lw=0.8 if s.wall_p2 else 2, label=f"u1_bar = {s.u1_bar:.4g}")
-        if s.wall_p2:
-            _segment_steps(ax, segment_mean_pressure(case, s), f"C{i % 10}",
-                           "thick steps: segment means (wall_forces.csv)" if i == 0 else None)
+        colour = f"C{i % 10}"
+        ax.plot(s.wall_pressure(case.wall_factor), s.z_bar, color=colour,
+                lw=0.7 if p2 else 2, label=f"u1_bar = {s.u1_bar:.4g}")
+        if p2:
+            _segment_steps(ax, segment_mean_pressure(case, s), colour, None)
         if reference is not None:
             r = reference[i]
-            ax.plot(case.wall_factor * r.sigma_x_bar, r.z_bar, "k--", lw=0.9, zorder=5,
-                    label="slice theory" if i == 0 else None)
+            ax.plot(case.wall_factor * r.sigma_x_bar, r.z_bar, color=colour, ls="--",
+                    lw=1.1, zorder=5)
+    keys = []
+    if p2:
+        keys += [Line2D([], [], color="0.4", lw=0.7, label="thin: pointwise sigma_n"),
+                 Line2D([], [], color="0.4", lw=2.2,
+                        label="thick steps: segment means (wall_forces.csv)")]
+    if reference is not None:
+        keys.append(Line2D([], [], color="0.4", ls="--", lw=1.1,
+                           label="dashed: slice theory, same colour (hidden where they agree)"))
     _radial_line(ax, radial_field(case.theta_w, case.wall_friction, case.phi), states[0].z_bar)
     _en_curves(ax, case)
-    ax.set_xlabel("sigma_n_bar = sigma_n / (gamma z1)")
-    ax.set_ylabel("z_bar")
-    title = f"{kind}: wall normal pressure"
-    if reference is not None:
-        title += " (black dashed: slice theory)"
-    ax.set_title(title)
-    _legend_outside(ax)
+    handles, labels = ax.get_legend_handles_labels()
+    order = ([h for h, lab in zip(handles, labels) if lab.startswith("u1_bar")] + keys
+             + [h for h, lab in zip(handles, labels) if not lab.startswith("u1_bar")])
+    ax.set_xlabel("sigma_n_bar = sigma_n / (gamma z1), compression positive")
+    ax.set_ylabel("z_bar = z / z1 (up from the apex)")
+    ax.set_title(f"{kind}: wall normal pressure")
+    ax.legend(handles=order, loc="upper left", bbox_to_anchor=(1.02, 1.0),
+              borderaxespad=0.0, fontsize=8)
     ax.grid(alpha=0.3)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
@@ -97,7 +111,8 @@ def _radial_line(ax, radial, z):
     if radial is None or not radial.exists:
         return
     zr = np.linspace(z[0], min(3.0, z[-1]), 50)
-    ax.plot(zr * radial.sigma_n_over_gamma_z, zr, color="C2", ls=":", lw=2,
+    # a colour outside the states' cycle (tab10), so that no state is taken for it
+    ax.plot(zr * radial.sigma_n_over_gamma_z, zr, color="saddlebrown", ls=(0, (1, 1)), lw=2.5,
             label="radial stress field (near the outlet)")
 
 
@@ -115,32 +130,34 @@ def _en_curves(ax, case):
 
 
 def plot_history(rows, path, kind):
-    """Peak wall pressure (at the moving interface in stage 2) against u1_bar."""
+    """The discharge against u1_bar: above, the peak wall pressure (the slice models'
+    pointwise maximum and, in stage 2, the pressure at the moving interface; the 2D
+    model's largest segment mean, its pointwise maximum thin and marked as the
+    saw-tooth); below, the slice models' interfaces xi and eta, or for 2D the total
+    normal and friction force on the wall."""
     rows = [r for r in rows if r["stage"] != "filling"]
     if not rows:
         return
     u = np.array([r["u1_bar"] for r in rows])
-    sn = np.array([r["sigma_n_max_bar"] for r in rows])
-    xi = np.array([r["xi_bar"] for r in rows], dtype=float)
+    two_d = kind == "2d"
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(8.0, 6), sharex=True)
-    a1.plot(u, sn, "k.-", ms=3, label="max over z")
-    sn_xi = np.array([r["sigma_n_xi_bar"] for r in rows], dtype=float)
-    if np.isfinite(sn_xi).any():
-        a1.plot(u, sn_xi, "r--", lw=1.5, label="at the moving interface xi")
+    peak = np.array([r["sigma_n_max_bar"] for r in rows])
+    if two_d:
+        a1.plot(u, [r["sigma_n_segment_max_bar"] for r in rows], "k.-", ms=3, lw=1.8,
+                label="largest segment mean (wall_forces.csv)")
+        a1.plot(u, peak, color="0.6", lw=0.7,
+                label="pointwise maximum (saw-tooth: not the load to read)")
+    else:
+        a1.plot(u, peak, "k.-", ms=3, label="maximum over z")
+        sn_xi = np.array([r["sigma_n_xi_bar"] for r in rows], dtype=float)
+        if np.isfinite(sn_xi).any():
+            a1.plot(u, sn_xi, "r--", lw=1.5, label="at the moving interface xi")
     a1.set_ylabel("sigma_n_bar")
     a1.set_title(f"{kind}: wall pressure during discharge")
     _legend_outside(a1)
     a1.grid(alpha=0.3)
-    eta = np.array([r["eta_bar"] for r in rows], dtype=float)
-    # a curve only where it has values: an all-nan one is an empty legend entry
-    for values, label in ((xi, "xi_bar (top of outlet passive zone)"),
-                          (eta, "eta_bar (bottom of top zone)")):
-        if np.isfinite(values).any():
-            a2.plot(u, values, ".-", ms=3, label=label)
+    _history_lower(a2, rows, u, two_d)
     a2.set_xlabel("u1_bar = E u1 / (gamma z1^2)")
-    a2.set_ylabel("z_bar")
-    if a2.get_legend_handles_labels()[0]:
-        _legend_outside(a2)
     a2.grid(alpha=0.3)
     if np.nanmin(u) > 0 and not math.isclose(np.nanmax(u), np.nanmin(u)):
         a2.set_xscale("log")
@@ -153,23 +170,60 @@ def plot_history(rows, path, kind):
     plt.close(fig)
 
 
+def _history_lower(ax, rows, u, two_d):
+    """The lower history panel: the interfaces, or the 2D wall's total forces."""
+    if two_d:
+        ax.plot(u, [r["N_bar_wall"] for r in rows], ".-", ms=3, label="N_bar_wall (normal)")
+        ax.plot(u, [r["T_bar_wall"] for r in rows], ".-", ms=3,
+                label="T_bar_wall (friction drag)")
+        ax.set_ylabel("force / (gamma z1^2)")
+    else:
+        for key, label in (("xi_bar", "xi_bar (top of outlet passive zone)"),
+                           ("eta_bar", "eta_bar (bottom of top zone)")):
+            values = np.array([r[key] for r in rows], dtype=float)
+            # a curve only where it has values: an all-nan one is an empty legend entry
+            if np.isfinite(values).any():
+                ax.plot(u, values, ".-", ms=3, label=label)
+        ax.set_ylabel("z_bar")
+    if ax.get_legend_handles_labels()[0]:
+        _legend_outside(ax)
+
+
 def plot_plastic_zone(vtu, path, state):
-    """The 2D plastic zone over the mesh (pyvista, off screen); False if it cannot render."""
-    try:
-        import pyvista as pv
-        from vtkmodules.vtkCommonCore import vtkObject
-        vtkObject.GlobalWarningDisplayOff()   # no "bad X server" noise on stderr
-        grid = pv.read(vtu)
-        p = pv.Plotter(off_screen=True, window_size=(520, 640))
-        p.add_mesh(grid, scalars="plastic_fraction", cmap="Reds", clim=(0, 1), show_edges=True,
-                   edge_color="gray", scalar_bar_args={"title": "plastic fraction"})
-        p.add_text(f"{state.stage}, u1_bar = {state.u1_bar:.4g}", font_size=10)
-        p.view_xz()
-        p.screenshot(str(path))
-        p.close()
-        return True
-    except Exception:  # noqa: BLE001 - no rendering backend: the VTU still has the field
-        return False
+    """The 2D plastic zone: each triangle's plastic fraction over the mesh in metres,
+    the wall, the axis and the outlet named, the colour bar beside the drawing."""
+    mesh = meshio.read(vtu)
+    cells = next(c.data for c in mesh.cells if c.type.startswith("triangle"))
+    frac = next(v for (c, v) in zip(mesh.cells, mesh.cell_data["plastic_fraction"])
+                if c.type.startswith("triangle"))
+    x, z = mesh.points[:, 0], mesh.points[:, 2]   # the VTU's plane is x-z
+    fig, ax = plt.subplots(figsize=(6.0, 6.5))
+    tpc = ax.tripcolor(x, z, cells[:, :3], facecolors=frac, cmap="Reds", vmin=0.0, vmax=1.0,
+                       edgecolors="0.75", linewidth=0.15)
+    fig.colorbar(tpc, ax=ax, shrink=0.7, pad=0.12,
+                 label="plastic fraction (share of the triangle's quadrature points on "
+                       "the yield surface)")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m] (from the axis)")
+    ax.set_ylabel("z [m] (up from the apex)")
+    ax.set_title(f"2d: plastic zone, {state.stage}, u1_bar = {state.u1_bar:.4g}")
+    top, bottom = z.max(), z.min()
+    right = x[np.isclose(z, top)].max()
+    ax.annotate("wall", xy=(0.5 * (right + x[np.isclose(z, bottom)].max()), 0.5 * (top + bottom)),
+                xytext=(12, 0), textcoords="offset points", ha="left", va="center")
+    pad = 0.06 * (top - bottom)
+    ax.set_ylim(bottom - pad, top + pad)
+    ax.annotate("outlet", xy=(0.0, bottom), xytext=(2, -3), textcoords="offset points",
+                ha="left", va="top")
+    ax.annotate("free surface", xy=(0.0, top), xytext=(2, 3), textcoords="offset points",
+                ha="left", va="bottom")
+    if x.min() > -1e-12:
+        ax.annotate("axis", xy=(0.0, 0.5 * (top + bottom)), xytext=(3, 0),
+                    textcoords="offset points", ha="left", va="center", rotation=90)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return True
 
 
 def write_plots(out, case, kind, recorded, history, reference=None):
