@@ -47,7 +47,7 @@ def test_elastic_convergence_orders():
         e = np.log(np.array(errs))
         slopes = np.polyfit(np.log(hs), e, 1)[0]
         orders[stage_u1] = slopes
-        # P2: w in L2 O(h^3), stresses O(h^2); the bars 2.8 and 1.8
+        # P2: w in L2 O(h^3), stresses O(h^2); the required observed orders 2.8 and 1.8
         assert slopes[0] >= 2.8, slopes
         assert slopes[1] >= 1.8 and slopes[2] >= 1.8, slopes
 

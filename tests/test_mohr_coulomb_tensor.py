@@ -60,7 +60,7 @@ def test_tangent_with_rotation_terms_equals_finite_differences(mat):
     """d sigma / d eps by central differences on all six strain components.
 
     Points whose region changes under the perturbation straddle a kink and are
-    skipped. Tolerance 1e-6 relative (the issue's bar); the FD truncation error
+    skipped. Tolerance 1e-6 relative (the required accuracy); the FD truncation error
     with h = 1e-8 on O(1e-2) strains is ~1e-8.
     """
     n = 600

@@ -1,4 +1,4 @@
-"""What a new user stumbled over (issue 16), each with the check that would have caught it."""
+"""What a new user meets first: check, bad meshes, progress, units, each with its check."""
 
 import io
 import json
@@ -252,8 +252,8 @@ def test_1d_runs_report_the_theory_key_results_read_off_their_states(case_file, 
 
 
 def test_mesh_makes_the_mesh_its_case_names(tmp_path):
-    # session 11: `fem-hopper mesh CASE` refused a case whose [model] mesh was the
-    # file it was asked to make ("[model] mesh = 'fine.msh' is not a readable file")
+    # `fem-hopper mesh CASE` takes a case whose [model] mesh is the file it is asked to
+    # make (which cannot exist yet)
     case = write_case(tmp_path / "fine.toml", merged(
         **{**WEDGE_2D, "model": {"kind": "2d", "mesh": "fine.msh"}}))
     assert cli("check", case).returncode == 2
@@ -269,9 +269,8 @@ def test_mesh_makes_the_mesh_its_case_names(tmp_path):
 
 
 def test_mesh_writes_the_cases_own_mesh_without_o(tmp_path):
-    # session 13: -o was required even where the case names the file; without -o the
-    # mesh goes to the case's [model] mesh (relative to the case file), and a case
-    # that names none is told to give -o, in one line
+    # without -o the mesh goes to the case's [model] mesh (relative to the case file),
+    # and a case that names none is told to give -o, in one line
     (tmp_path / "sub").mkdir()
     case = write_case(tmp_path / "sub" / "c.toml", merged(
         **{**WEDGE_2D, "model": {"kind": "2d", "mesh": "own.msh"}}))

@@ -98,7 +98,7 @@ def test_a_wrong_wall_pressure_breaks_the_balance():
 
 @pytest.mark.parametrize("mu", [10.0, 20.0, 25.0, 30.0])
 def test_jenike_cone_limit_from_the_ode_matches_the_printed_form(mu):
-    # Leung et al. (2019) eqs 5-6; the bar 1e-4 deg (measured <= 7e-12)
+    # Leung et al. (2019) eqs 5-6; the required accuracy 1e-4 deg (measured <= 7e-12)
     assert cone_limit(mu, 40.0) == pytest.approx(closed_form_cone_limit(mu, 40.0), abs=1e-4)
 
 

@@ -1,0 +1,28 @@
+"""The tree describes the code as it is; the history is in the git log. No file of the
+package, the tests, the docs, the README or verification/ speaks of a work session by
+its number, or of an issue as the reference of a bar or a fix."""
+
+import re
+
+from conftest import ROOT
+
+# built from pieces, so that this file does not match itself
+HISTORY = re.compile("|".join([r"\bsess" + r"ion\s+\d", r"\bthe\s+iss" + r"ue\b"]),
+                     re.IGNORECASE)
+SUFFIXES = {".py", ".md", ".rst", ".toml", ".txt", ".cfg", ".csv"}
+
+
+def _files():
+    for top in ("fem_hopper", "tests", "docs", "verification", "meshes", "benchmarks"):
+        for path in (ROOT / top).rglob("*"):
+            if path.suffix in SUFFIXES and "_build" not in path.parts and path.is_file():
+                yield path
+    yield ROOT / "README.md"
+
+
+def test_no_file_tells_the_projects_history():
+    found = [f"{p.relative_to(ROOT)}:{i}: {line.strip()[:80]}"
+             for p in _files()
+             for i, line in enumerate(p.read_text(errors="replace").splitlines(), 1)
+             if HISTORY.search(line)]
+    assert not found, "\n".join(found)
