@@ -179,6 +179,7 @@ def test_compare_writes_the_three_models_side_by_side(wedge_file, tmp_path):
         assert float(got) / 100 == pytest.approx(want, abs=0.005)
     assert "mesh effect was not measured" in lead
     assert (out / "compare_0001.png").stat().st_size > 1000
+    assert (out / "peaks.png").stat().st_size > 1000 and "](peaks.png)" in lead
     # each model's own run folder, as `fem-hopper run` writes it: its summary is the
     # model's, and the compare's sigma_n at the recorded states is the run's own
     for m in ("theory", "1d", "2d"):

@@ -275,3 +275,29 @@ def plot_compare(case, z, sn, u1, path, corner_z_bar, radial=None, segments=None
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def plot_peaks(curves, path):
+    """``compare``'s figure: each model's largest segment mean wall pressure against
+    u1_bar over the discharge (``curves``: {model: (u1_bar list, peak list)}), the
+    loads that converge for every model, on one axis."""
+    fig, ax = plt.subplots(figsize=(8.0, 4.5))
+    # the theory dashed on top: where the 1D FE agrees with it, it would hide
+    styles = {"theory": ("k", "--", 3), "1d": ("C0", "-", 2), "2d": ("C3", "-", 2)}
+    for model, (u, p) in curves.items():
+        colour, ls, z = styles.get(model, ("0.5", "-", 2))
+        if len(u):
+            ax.plot(u, p, color=colour, ls=ls, lw=1.6 if ls == "-" else 1.2, zorder=z,
+                    label=model)
+    ax.set_xlabel("u1_bar = E u1 / (gamma z1^2)")
+    ax.set_ylabel("largest segment mean sigma_n_bar")
+    ax.set_title("peak wall pressure during discharge (segment means, wall_forces.csv)")
+    if all(len(u) and min(u) > 0 for u, _ in curves.values()):
+        ax.set_xscale("log")
+        ax.xaxis.set_major_formatter(ScalarFormatter())
+        ax.xaxis.set_minor_formatter(NullFormatter())
+    _legend_outside(ax)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -24,7 +24,7 @@ import numpy as np
 from ..case import Case, with_overrides
 from ..checks.regularisation import GRID_ONE_PERCENT, GRID_TWICE_INCREMENTS
 from ..errors import CaseError
-from ..output.plots import plot_compare
+from ..output.plots import plot_compare, plot_peaks
 from ..output.progress import Progress
 from ..post.wall_forces import segment_means, wall_forces
 from ..run import planned_increments
@@ -76,6 +76,7 @@ class Recorded(NamedTuple):
     switches: list     # u1_bar of its branch switches (2D)
     peaks: list        # each discharge increment's largest segment mean wall pressure
     summary: dict      # its summary.json
+    peak_u1: list      # the u1_bar of each of peaks
 
 
 def _recorded(case, kind, folder, quiet=True, model=None, label=None) -> Recorded:
@@ -92,12 +93,13 @@ def _recorded(case, kind, folder, quiet=True, model=None, label=None) -> Recorde
     # the run's own records: its branch switches (2D) and every increment's largest
     # segment mean wall pressure (history.csv's sigma_n_segment_max_bar)
     switches = [b["u1_bar"] for b in o.summary.get("branch_switches", [])]
-    peaks = [r["sigma_n_segment_max_bar"] for r in o.writer.history if r["u1_bar"] > 0]
+    rows = [r for r in o.writer.history if r["u1_bar"] > 0]
+    peaks = [r["sigma_n_segment_max_bar"] for r in rows]
     out = [s for s, _ in o.writer.recorded]
     if o.summary.get("last_converged_recorded"):
         out = out[:-1]   # written for the user, not one of the case's records
     why = f"{o.reason} ({o.where})" if o.status != "completed" else ""
-    return Recorded(out, why, switches, peaks, o.summary)
+    return Recorded(out, why, switches, peaks, o.summary, [r["u1_bar"] for r in rows])
 
 
 def _on_grid(z, zs, values):
@@ -170,6 +172,7 @@ def run_compare(case: Case, out, quiet: bool = True, check_mesh: bool = False) -
         w.writerow(["state", "u1_bar", "z_bar"] + [f"sigma_n_bar_{m}" for m in MODELS])
         w.writerows(rows)
     write_forces(out / "comparison_wall_forces.csv", table)
+    plot_peaks({m: (res[m].peak_u1, res[m].peaks) for m in MODELS}, out / "peaks.png")
     # the 2D States say where their wall values are read (above the outlet corner)
     corner = res["2d"].states[0].corner_z_bar if res["2d"].states else float("nan")
     lines = verdict(case, table, {m: res[m].peaks for m in MODELS}, corner, mesh)

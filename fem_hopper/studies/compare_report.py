@@ -173,7 +173,8 @@ def write_md(case, out, table, failures, corner, switches=(), verdict=(), mesh_r
              f"phi = {case.phi:g} deg, nu = {case.nu:g}, N = {case.N:g}. Normalised units "
              "(sigma_bar = sigma/(gamma z1)), compression positive. 2D differences and "
              f"peaks over z_bar > {corner:g}: the outlet corner is singular.{settings}"), ""]
-    lines += [*lead, "", "## Zone by zone, against the slice theory", "", *verdict, ""]
+    lines += [*lead, "", "![The peak wall pressure of each model](peaks.png)", "",
+              "## Zone by zone, against the slice theory", "", *verdict, ""]
     lines += [("Each model's own run, as `fem-hopper run` writes it (summary.json, "
                "history.csv, wall_forces.csv, fields.pvd, plots), is in "
                + ", ".join(f"`{m}/`" for m in MODELS) + "."), ""]
