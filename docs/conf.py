@@ -14,6 +14,8 @@ napoleon_numpy_docstring = True
 autodoc_member_order = "bysource"
 autodoc_typehints = "none"
 myst_heading_anchors = 3
+# the theory manual's equations: $...$ and $$...$$, rendered by MathJax
+myst_enable_extensions = ["dollarmath", "amsmath"]
 html_theme = "alabaster"
 # the guide links to files of the repository (CSV, scripts) that are not pages
 suppress_warnings = ["myst.xref_missing"]

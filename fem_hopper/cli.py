@@ -55,6 +55,8 @@ def cmd_check(args):
         print(f"  --model {kind}: {line}")
         if refusal:
             refusals[kind] = refusal
+        elif "; mesh " in line:
+            print(f"  2D mesh effect: {_density_words()}")
     # the case's own model, or the 2D model of a mesh asked about, decides the status
     asked = case.kind if case.kind in refusals else ("2d" if args.mesh and "2d" in refusals
                                                      else None)
@@ -117,9 +119,16 @@ def _will_run(case, read_mesh=False):
     return "runs" + (f" (warning: {'; '.join(extra)})" if extra else "") + mesh, ""
 
 
+def _density_words():
+    """What the robustness grid measured of the default mesh density (loads the
+    studies, as reading the mesh loads scikit-fem: only where a 2D line reads it)."""
+    from .checks.mesh import default_density_words
+    return default_density_words()
+
+
 def _mesh_line(case):
     """'; mesh FILE: N triangles, ...' of the mesh the 2D model would take."""
-    from .wedge.mesh import load_mesh
+    from .wedge.mesh import element_size_ratio, load_mesh
     try:
         mesh = load_mesh(case)
     except ValueError as exc:
@@ -127,7 +136,8 @@ def _mesh_line(case):
     where = case.mesh or "generated"
     half = "half" if mesh.p[0].min() > -1e-9 else "whole"
     return (f"; mesh {where}: {mesh.t.shape[1]} triangles ({half} wedge, "
-            f"{mesh.p.shape[1]} vertices)")
+            f"{mesh.p.shape[1]} vertices, element size "
+            f"{element_size_ratio(mesh, case):.2g} x the default (z2 - z1)/24)")
 
 
 def cmd_run(args):

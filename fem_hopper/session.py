@@ -42,6 +42,7 @@ import numpy as np
 from .case import SCHEMA, Case
 from .checks import (
     checks_viscosity,
+    default_density_summary,
     half_viscosity_effect,
     increments_control,
     refined_mesh_effect,
@@ -55,6 +56,7 @@ from .post.key_results import FEKeyResults
 from .run import key_results, model_for, run
 from .theory.model import state_of
 from .theory.slice_theory import SliceTheory
+from .wedge.mesh import element_size_ratio
 
 
 @dataclass(frozen=True)
@@ -276,7 +278,8 @@ def model_summary(model) -> dict:
                       superlu_fallbacks=solver.fallbacks)
     return {"mesh": {"source": case.mesh or "generated", "refinements": model.refinements,
                      "triangles": int(model.mesh.t.shape[1]),
-                     "vertices": int(model.mesh.p.shape[1])},
+                     "vertices": int(model.mesh.p.shape[1]),
+                     **default_density_summary(element_size_ratio(model.mesh, case))},
             "cohesion_bar_used": model.regularisation.base.c,
             "regularisation": regularisation_summary(model),
             "linear_solver": linear}

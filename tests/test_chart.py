@@ -28,7 +28,7 @@ def test_chart_writes_rows_maps_and_marks_invalid_points(tmp_path):
     bad = [x for x in rows if x["phi"] == "15.0"]
     assert all(x["valid"] == "False" and "(1 - nu)/nu" in x["reason"] for x in bad)
     seed = next(x for x in rows if x["theta_w"] == "15.0" and x["phi"] == "30.0")
-    # SLICE_THEORY.md section 10 for the seed case: local 2.81, global 4.3326/4.0561
+    # docs/theory.md, Reference values, for the seed case: local 2.81, global 4.3326/4.0561
     assert float(seed["overpressure_local"]) == pytest.approx(2.81, abs=0.01)
     assert float(seed["overpressure_global"]) == pytest.approx(4.3326 / 4.0561, rel=1e-4)
     assert float(seed["u1_bar_switch"]) == pytest.approx(0.680155, rel=1e-6)

@@ -113,3 +113,21 @@ def test_the_larger_control_decides_and_the_line_says_so(monkeypatch):
         assert f"the same in 2x the increments by {100 * finer:.3g} %" in line
         assert ("within this run's branch noise" in line) is within
         assert f"known to {100 * band:.3g} % of the peak wall force" in line
+
+
+def test_a_mesh_says_its_element_size_against_the_default():
+    """The generated mesh is the default density (1); a mesh made at half the default
+    element size, and the default refined once (every triangle split in four), read
+    about 0.5: the square root of the triangle count ratio on the same wedge."""
+    from skfem import MeshTri
+
+    from fem_hopper.wedge.mesh import element_size_ratio, load_mesh, wedge_mesh_for_case
+
+    case = small_wedge()
+    default = load_mesh(case)
+    assert element_size_ratio(default, case) == pytest.approx(1.0)
+    assert element_size_ratio(default.refined(), case) == pytest.approx(0.5)
+    fine = wedge_mesh_for_case(case, h=(case.z2 - case.z1) / 48)
+    mesh = MeshTri(fine.points[:, :2].T, fine.cells_dict["triangle"].T)
+    # the rows and columns are whole numbers, so half the size is only about half
+    assert element_size_ratio(mesh, case) == pytest.approx(0.5, rel=0.1)

@@ -7,7 +7,8 @@ import re
 from conftest import ROOT
 
 # built from pieces, so that this file does not match itself
-HISTORY = re.compile("|".join([r"\bsess" + r"ion\s+\d", r"\bthe\s+iss" + r"ue\b"]),
+HISTORY = re.compile("|".join([r"\bsess" + r"ion\s+\d", r"\bthe\s+iss" + r"ue\b",
+                               r"\bthe\s+\w+\s+iss" + r"ue\b"]),
                      re.IGNORECASE)
 SUFFIXES = {".py", ".md", ".rst", ".toml", ".txt", ".cfg", ".csv"}
 
@@ -26,3 +27,25 @@ def test_no_file_tells_the_projects_history():
              for i, line in enumerate(p.read_text(errors="replace").splitlines(), 1)
              if HISTORY.search(line)]
     assert not found, "\n".join(found)
+
+
+# notes kept beside the repository, which a reader of it does not have (built from
+# pieces for the same reason)
+OUTSIDE = re.compile("|".join([r"SLICE_" + r"THEORY", r"\.\./sha" + r"red\b",
+                               r"ARCHI" + r"TECTURE\.md"]))
+
+
+def test_no_file_cites_a_file_outside_the_repository():
+    found = [f"{p.relative_to(ROOT)}:{i}: {line.strip()[:80]}"
+             for p in _files()
+             for i, line in enumerate(p.read_text(errors="replace").splitlines(), 1)
+             if OUTSIDE.search(line)]
+    assert not found, "\n".join(found)
+
+
+def test_the_theory_manual_cites_the_seed_paper_in_full():
+    text = " ".join((ROOT / "docs" / "theory.md").read_text().split())
+    for part in ("Sielamowicz", "Mróz", ("Analysis of pressure evolution in granular "
+                 "materials during filling and discharge of a plane wedge hopper"),
+                 "TASK", "2003", "645-659"):
+        assert part in text, part

@@ -38,7 +38,8 @@ def test_the_docs_have_their_tables():
     # the robustness page prints every record's table
     assert {shlex.split(c)[1] for _, c, _ in _tables()} >= {
         "verification/grid_2d.py", "verification/untuned_2d.py",
-        "verification/branch_noise.py", "verification/sawtooth.py"}
+        "verification/branch_noise.py", "verification/sawtooth.py",
+        "verification/mesh_effect.py"}
 
 
 @pytest.mark.parametrize("doc, command, body", _tables(),
@@ -144,3 +145,18 @@ def test_the_noise_studys_half_runs_are_the_grids():
     for r in _rows("branch_noise.csv"):
         key = tuple(r[k] for k in keys)
         assert float(r["half_segment"]) == pytest.approx(float(grid[key]), rel=2e-3), key
+
+
+def test_check_quotes_the_default_mesh_effect():
+    """The default mesh density's h -> h/2 change that `check` and summary.json quote is
+    mesh_effect.csv's, which covers every row of the half fraction."""
+    from fem_hopper.checks import mesh
+
+    rows = [r for r in _rows("mesh_effect.csv") if r["coarse"] == "h"]
+    assert len(rows) == len(grid_2d.half_fraction(grid_2d.material_rows()))
+    assert mesh.DEFAULT_MESH_SEGMENT == pytest.approx(
+        max(float(r["segment"]) for r in rows), rel=1e-3)
+    assert mesh.DEFAULT_MESH_ENVELOPE == pytest.approx(
+        max(float(r["envelope"]) for r in rows), rel=1e-3)
+    within = sum(float(r["segment"]) <= float(r["coarse_branch_noise"]) for r in rows)
+    assert mesh.DEFAULT_MESH_ROWS_WITHIN_NOISE == (within, len(rows))

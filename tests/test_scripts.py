@@ -46,9 +46,12 @@ def test_the_benchmarks_run(tmp_path):
 
 def test_the_grid_and_its_noise_study_run_a_row(tmp_path):
     grid = tmp_path / "grid.csv"
-    script(VERIF / "grid_2d.py", "--first", "1", "--u1-bar-max", "2", "--steps", "2",
-           "--half", "--forces", tmp_path / "forces", "--out", grid, cwd=tmp_path)
-    (row,) = rows(grid)
+    # the first row of the grid is the first of its half fraction: one row on h and h/2
+    script(VERIF / "grid_2d.py", "--meshes", "h,h/2", "--first", "1", "--u1-bar-max", "2",
+           "--steps", "2", "--half", "--forces", tmp_path / "forces", "--out", grid,
+           cwd=tmp_path)
+    row, fine = rows(grid)
+    assert (row["mesh"], fine["mesh"]) == ("h", "h/2") and fine["completed"] == "True"
     assert row["completed"] == "True" and float(row["u1_bar_reached"]) == 2.0
     assert float(row["half_segment_over_peak_wall_force"]) >= 0
     assert (tmp_path / "forces" / "h_15_10full_30_5_0.json").is_file()
@@ -59,6 +62,15 @@ def test_the_grid_and_its_noise_study_run_a_row(tmp_path):
     (row,) = rows(noise)
     assert row["completed"] == "True" and row["noise_ratio"]
     assert all(row[f"{v}_segment"] for v in ("half", "minus1", "plus1", "steps2"))
+    effect = tmp_path / "mesh_effect.csv"
+    script(VERIF / "mesh_effect.py", "--forces", tmp_path / "forces", "--noise", noise,
+           "--out", effect, cwd=tmp_path)
+    (pair,) = rows(effect)
+    assert (pair["coarse"], pair["fine"]) == ("h", "h/2") and pair["coarse_branch_noise"]
+    # the total is the sum of the 10 segments, so it moves by at most 10 segment changes
+    assert 10 * float(pair["segment"]) >= float(pair["total"]) >= 0
+    assert "| h -> h/2 | 1 |" in script(VERIF / "mesh_effect.py", "--table", effect,
+                                        cwd=tmp_path)
 
 
 def test_the_untuned_sample_runs_a_case(tmp_path):
@@ -83,3 +95,9 @@ def test_the_sawtooth_sweep_runs_a_case(tmp_path):
            "--out", out, cwd=tmp_path)
     (row,) = rows(out)
     assert row["completed"] == "True" and 0.5 < float(row["ratio_median"]) < 1.5
+
+
+def test_the_readme_figure_is_drawn(tmp_path):
+    out = tmp_path / "figure.png"
+    script(VERIF / "readme_figure.py", "--out", out, cwd=tmp_path)
+    assert out.stat().st_size > 20000

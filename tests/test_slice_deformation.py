@@ -1,5 +1,5 @@
 """The paper's deformation-theory variant: its own strain relation (by finite
-differences), continuity, and the u1 differences of SLICE_THEORY.md section 9."""
+differences), continuity, and the u1 differences of docs/theory.md, Discharge."""
 
 import numpy as np
 import pytest
@@ -72,7 +72,7 @@ def test_same_stresses_and_elastic_at_the_interfaces(theta_w, N):
 
 @pytest.mark.parametrize("theta_w", [15.0, 30.0])
 def test_u1_lower_than_flow_theory_as_in_slice_theory_section_9(theta_w):
-    """SLICE_THEORY.md section 9 (an independent computation): for N = 15 the
+    """docs/theory.md, Discharge (an independent computation): for N = 15 the
     deformation-theory u1 is lower by 0.005 %, 1.1 %, 1.7 % and 2.4 % at
     xi = 1.01, 2, 6, 12. The bars are the rounding of the quoted digits plus
     the spread between theta_w = 15 and 30 deg (the text quotes one row)."""

@@ -1,5 +1,5 @@
 """The slice theory against its own ODEs (finite differences), BCs and the
-reference values of SLICE_THEORY.md section 10 (an independent solver's)."""
+reference values of docs/theory.md (an independent solver's)."""
 
 import math
 
@@ -104,7 +104,7 @@ def test_yield_function_inside_elastic_on_plastic(theta_w, N):
                               & (sy >= np.minimum(sx, sz) * (1 - 1e-12)))
 
 
-# SLICE_THEORY.md section 10 (independent zone solver and FE)
+# docs/theory.md, Reference values (independent zone solver and FE)
 REFERENCE = {
     (15.0, 15.0): {"eta_f": 14.475021, "sz1": 1.189598, "u1s": 0.680155, "eta2": 14.473955,
                        "xi_end": 12.543, "u1_end": 263.8},
@@ -183,7 +183,7 @@ def test_resonant_solution_satisfies_odes():
 
 
 def test_resonance_exists_at_the_documented_angles():
-    # SLICE_THEORY.md: mu = 20 deg gives theta_w = 16.472 or 53.528 deg
+    # docs/theory.md, The elastic zone: mu = 20 deg gives theta_w = 16.472 or 53.528 deg
     for theta in (16.472, 53.528):
         assert alpha1(theta, 20.0) == pytest.approx(resonant_alpha1(NU), abs=2e-3)
 

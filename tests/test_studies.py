@@ -118,3 +118,20 @@ def test_the_draws_are_the_seeds():
     a, b = untuned_2d.jobs(6, 17), untuned_2d.jobs(6, 17)
     assert [j[1] for j in a] == [j[1] for j in b]
     assert [j[1] for j in a] != [j[1] for j in untuned_2d.jobs(6, 18)]
+
+
+def test_the_answer_says_how_fine_the_2d_mesh_is():
+    """Without --check-mesh the answer quotes the grid's default-density effect, and
+    says whether the run's mesh is that density."""
+    from fem_hopper.studies.compare_answer import answer
+
+    lo = np.linspace(1.0, 4.6, 10)
+    one = np.ones(10)
+    table = [{"u1_bar": 1.0, "forces": {"1d": (lo, lo + 0.4, one),
+                                        "2d": (lo, lo + 0.4, 1.02 * one)}}]
+    case = type("C", (), {"N": 5.0})()
+    default = " ".join(answer(case, table, None, 0.03, (1.0, 0.047)))
+    assert "its mesh is the default density" in default and "4.7%" in default
+    finer = " ".join(answer(case, table, None, 0.03, (0.5, 0.047)))
+    assert "0.5 x the default element size" in finer
+    assert "default density" not in " ".join(answer(case, table, None, 0.03, None))

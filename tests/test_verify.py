@@ -5,7 +5,7 @@ import shutil
 from pathlib import Path
 
 import pytest
-from conftest import cli
+from conftest import ROOT, cli
 
 from fem_hopper.model1d import SliceFE
 from fem_hopper.verify.suite import VERIFICATION_DIR, run_suite
@@ -29,6 +29,27 @@ def test_quick_suite_passes_and_writes_its_report(tmp_path):
         for fig in c["figures"]:
             assert (out / "figures" / fig).stat().st_size > 1000
             assert f"figures/{fig}" in report
+    _same_as_the_shipped_record(data)
+
+
+def _same_as_the_shipped_record(data):
+    """The docs' verification table is printed from verification/verify_quick.json;
+    a fresh quick run must have its rows: the same rows, each passing alike, and each
+    measured number within a thousandth of its bar of the record's (machines differ in
+    round-off, which lies far below that; a changed model does not)."""
+    shipped = json.loads((ROOT / "verification" / "verify_quick.json").read_text())
+    key = ("check", "case", "quantity")
+
+    def rows(d):
+        return {tuple(r[k] for k in key): r for c in d["checks"] for r in c["rows"]}
+
+    fresh, record = rows(data), rows(shipped)
+    assert fresh.keys() == record.keys()
+    for k, r in record.items():
+        f = fresh[k]
+        measured = "error" if r["sense"] == "max" else "value"
+        assert f["passed"] == r["passed"], k
+        assert abs(f[measured] - r[measured]) <= 1e-3 * r["threshold"], k
 
 
 def test_a_broken_weak_form_fails_the_suite(tmp_path, monkeypatch):

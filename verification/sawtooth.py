@@ -23,7 +23,7 @@ the exact rate-independent wall pressure of a fully plastic section):
         --out verification/sawtooth.csv
     python verification/sawtooth.py --table verification/sawtooth.csv
     python verification/sawtooth.py --cases 0,1 --meshes h/4,h/8 --viscosities 0.2,0.5 \
-        --jobs 2 --out verification/sawtooth_fine.csv    # the fine pair of the docs
+        --jobs 2 --out fine.csv       # a finer pair, about an hour
 
 Compression positive; sigma_n normalised by gamma z1.
 """

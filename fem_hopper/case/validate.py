@@ -47,7 +47,7 @@ class Case:
     """One hopper, one material, one loading programme (SI units, degrees).
 
     Compression is positive throughout; ``w`` is the downward displacement.
-    Derived quantities follow ``SLICE_THEORY.md``.
+    Derived quantities follow docs/theory.md.
     """
 
     title: str

@@ -10,7 +10,7 @@ May import: :mod:`fem_hopper.errors`, :mod:`fem_hopper.case`,
 command line.
 """
 
-from .mesh import mesh_line, refined_mesh_effect
+from .mesh import default_density_summary, default_density_words, mesh_line, refined_mesh_effect
 from .regularisation import (
     CONTROL_FACTOR,
     CRITERION,
@@ -23,7 +23,8 @@ from .regularisation import (
 )
 from .runs import force_change, noise_ratio, segment_normal_forces
 
-__all__ = ["CONTROL_FACTOR", "CRITERION", "STEPS_FACTOR", "checks_viscosity", "effect_line",
+__all__ = ["CONTROL_FACTOR", "CRITERION", "STEPS_FACTOR", "checks_viscosity", "default_density_summary",
+           "default_density_words", "effect_line",
            "force_change", "half_viscosity_effect", "increments_control", "mesh_line",
            "noise_ratio", "refined_mesh_effect", "regularisation_summary",
            "segment_normal_forces"]

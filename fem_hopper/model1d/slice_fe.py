@@ -39,7 +39,7 @@ from ..material.mohr_coulomb import (
 from ..solver.protocol import Evaluation
 from ..state import Increment, State, interfaces, stage_of
 
-# Chosen by the integration-order study (tests/test_model1d.py, README): reduced
+# Chosen by the integration-order study (tests/test_model1d.py, docs/findings.md): reduced
 # integration for both, one point for P1 and two for P2; full integration locks
 # the isochoric plastic flow (eps_x^p + eps_z^p = 0) in the passive zones.
 DEFAULT_INTORDER = {1: 1, 2: 3}

@@ -21,14 +21,17 @@ ZONE_COLOURS = {"passive": "#f4c7c3", "active": "#c6dbef"}
 
 
 def _shade_zones(ax, state):
+    """Shade the passive and active runs of z_bar; each zone named once in the legend."""
     zone = np.asarray(state.zone)
     z = state.z_bar
-    start = 0
+    start, named = 0, set()
     for i in range(1, len(zone) + 1):
         if i == len(zone) or zone[i] != zone[start]:
             if zone[start] in ZONE_COLOURS:
+                label = None if zone[start] in named else f"{zone[start]} (plastic)"
+                named.add(zone[start])
                 ax.axhspan(z[start], z[i - 1], color=ZONE_COLOURS[zone[start]], alpha=0.6,
-                           lw=0)
+                           lw=0, label=label)
             start = i
 
 
@@ -54,8 +57,8 @@ def plot_state(case, state, path, kind):
     ax.plot(state.wall_pressure(case.wall_factor), state.z_bar, "k", lw=2, label="sigma_n_bar")
     ax.set_xlabel("stress / (gamma z1), compression positive")
     ax.set_ylabel("z_bar = z / z1 (up from apex)")
-    ax.set_title(f"{kind}: {state.stage}, u1_bar = {state.u1_bar:.4g}\n"
-                 "shaded: red passive, blue active")
+    where = "along the wall" if kind == "2d" else "of the slices"
+    ax.set_title(f"{kind}: {state.stage}, u1_bar = {state.u1_bar:.4g}: the stresses {where}")
     _legend_outside(ax)
     ax.grid(alpha=0.3)
     fig.tight_layout()

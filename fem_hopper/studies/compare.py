@@ -22,6 +22,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..case import Case, with_overrides
+from ..checks.mesh import DEFAULT_MESH_SEGMENT
 from ..checks.regularisation import GRID_ONE_PERCENT, GRID_TWICE_INCREMENTS
 from ..errors import CaseError
 from ..output.plots import plot_compare, plot_peaks
@@ -178,7 +179,9 @@ def run_compare(case: Case, out, quiet: bool = True, check_mesh: bool = False) -
     lines = verdict(case, table, {m: res[m].peaks for m in MODELS}, corner, mesh)
     settings = settings_2d(res["2d"].summary)
     noise = max(GRID_ONE_PERCENT, GRID_TWICE_INCREMENTS) or None
-    lead = answer(case, table, None if mesh is None else mesh[0], noise)
+    size = res["2d"].summary.get("mesh", {}).get("element_size_over_default")
+    lead = answer(case, table, None if mesh is None else mesh[0], noise,
+                  None if size is None else (size, DEFAULT_MESH_SEGMENT))
     write_md(case, out, table, {m: res[m].why for m in MODELS}, corner, res["2d"].switches, lines,
              None if mesh is None else mesh[0], settings, lead)
     return table

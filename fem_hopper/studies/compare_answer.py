@@ -60,9 +60,11 @@ def _stats(values):
         if values else None
 
 
-def answer(case, table, mesh_rows=None, noise=None) -> list[str]:
+def answer(case, table, mesh_rows=None, noise=None, density=None) -> list[str]:
     """The paragraph (lines of markdown). ``mesh_rows``: --check-mesh's table, or None;
-    ``noise``: the grid's branch noise of a segment force over the peak wall force."""
+    ``noise``: the grid's branch noise of a segment force over the peak wall force;
+    ``density``: (the 2D mesh's element size over the default's, the grid's largest
+    change of a default-mesh segment force on half its element size), or None."""
     if not table:
         return ["No state was reached by all three models: nothing to compare."]
     zones = zone_ratios(table, case.N)
@@ -82,7 +84,7 @@ def answer(case, table, mesh_rows=None, noise=None) -> list[str]:
          f"slice's: " + "; ".join(said) + ". The total wall force of the 2D wedge is "
          f"{_pct(total[0])} of the 1D slice's ({_pct(total[1])} to {_pct(total[2])})."),
         "",
-        "**How sure is the 2D figure?** " + _sureness(mesh_rows, noise),
+        "**How sure is the 2D figure?** " + _sureness(mesh_rows, noise, density),
     ]
     return lines
 
@@ -91,14 +93,21 @@ def _pct(ratio):
     return f"{ratio:.0%}" if abs(ratio - 1) >= 0.005 else f"{ratio:.1%}"
 
 
-def _sureness(mesh_rows, noise):
+def _sureness(mesh_rows, noise, density=None):
     if mesh_rows:
         worst = max(r["segment_change"] for r in mesh_rows)
         mesh = (f"Refining its mesh once moves a 2D segment force by at most {worst:.1%} "
                 "of the largest (`--check-mesh`, below).")
     else:
-        mesh = ("Its mesh effect was not measured (`fem-hopper compare --check-mesh` "
-                "measures it).")
+        mesh = ("Its own mesh effect was not measured (`fem-hopper compare --check-mesh` "
+                "measures it)")
+        if density and density[1]:
+            size = ("is the default density" if abs(density[0] - 1) < 0.05 else
+                    f"has {density[0]:.2g} x the default element size")
+            mesh += (f"; its mesh {size}, and on the robustness grid a segment force of "
+                     f"the default mesh moves by up to {density[1]:.1%} of the peak wall "
+                     "force on half its element size")
+        mesh += "."
     if noise:
         noise_said = (f" On the robustness grid a single 2D segment force carries a branch "
                       f"noise of up to {noise:.1%} of the peak wall force (the non-unique "

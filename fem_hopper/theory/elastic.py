@@ -2,7 +2,7 @@
 
 All quantities are the paper's normalised ones (``_bar`` dropped): z in [1, N],
 gamma = E = 1, compression positive, w (here ``u``) the downward displacement.
-See ``SLICE_THEORY.md`` section 5.
+See docs/theory.md, The elastic zone.
 
 The zone solution is
 

@@ -16,7 +16,7 @@ The design code's hopper load model, beside the slice theory and the FE:
 The exponent n
 --------------
 EN 1991-4 eq. (6.2) writes n = S (F mu cot(beta) + F) - 2 (S = 2 cone, 1 wedge).
-The slice balance of ``SLICE_THEORY.md`` section 2, d(z sigma_z)/dz =
+The slice balance (docs/theory.md, Equilibrium), d(z sigma_z)/dz =
 alpha1 sigma_x - z with sigma_n = F sigma_z, so sigma_x = F (1 - mu tan(beta))
 sigma_z and alpha1 (1 - mu tan(beta)) = 1 + mu cot(beta), is
 

@@ -1,4 +1,4 @@
-"""Plastic zones of the slice model (``SLICE_THEORY.md`` section 6).
+"""Plastic zones of the slice model (docs/theory.md, Plastic zones).
 
 In a plastic zone sigma_x = kappa sigma_z (kappa = k passive, 1/k active) and the
 equilibrium ODE z sigma_z' + (1 - alpha1 kappa) sigma_z = -z is solved through an

@@ -1,7 +1,7 @@
 """The paper's slice-element solution for filling and every stage of discharge.
 
 Normalised units throughout (gamma = E = 1, z in [1, N]); compression positive,
-u (``w``) downward. ``SLICE_THEORY.md`` sections 8-9 give the equations:
+u (``w``) downward. docs/theory.md (Filling, Discharge) gives the equations:
 
 * filling and stage 1: elastic E on [1, eta] below passive P' on [eta, N], eta
   from u^E(1; eta) = u1;

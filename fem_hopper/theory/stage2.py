@@ -1,7 +1,7 @@
 """Stage 2 of the slice theory, vectorised over the interface xi.
 
 In stage 2 the outlet passive zone P'' fills [1, xi], the elastic zone E fills
-[xi, eta] and P' fills [eta, N] (``SLICE_THEORY.md`` section 8). Key results and
+[xi, eta] and P' fills [eta, N] (docs/theory.md, Discharge). Key results and
 charts scan stage 2 at many xi; these functions do a whole scan in one numpy
 pass instead of one scalar root find per xi. Normalised units, compression
 positive. :class:`fem_hopper.theory.slice_theory.SliceTheory` keeps the scalar forms,

@@ -81,7 +81,7 @@ def check_paper(thresholds, cases_dir, workdir, with_fe=True):
         for key, ours, fe in zip(KEYS, th_vals, fe_vals):
             q = quoted[key]
             what = "filling" if key == "filling" else "X = " + key[2:].replace("_", ".")
-            rec.add(label, f"theory sigma_z(z1), {what}, vs SLICE_THEORY [last digits]",
+            rec.add(label, f"theory sigma_z(z1), {what}, vs the reference [last digits]",
                     ours, q["reference"], "paper.digits",
                     error=abs(ours - q["reference"]) / q["digit"])
             if "extrapolated" not in q:
@@ -110,7 +110,7 @@ def _extrapolated(rec, label, case, quoted):
     rec.add(label, "elastic-bottom extrapolation at X = 0.007 vs the paper's caption "
             "[last digits]", sz_pa, q["paper"], "paper.caption_digits",
             error=abs(sz_pa - q["paper"]) / q["digit_paper"])
-    rec.add(label, "elastic-bottom extrapolation at X = 0.007 vs SLICE_THEORY [last digits]",
+    rec.add(label, "elastic-bottom extrapolation at X = 0.007 vs the reference [last digits]",
             sz_pa, q["extrapolated"], "paper.digits",
             error=abs(sz_pa - q["extrapolated"]) / q["digit"])
     # it is inadmissible: sigma_x exceeds the passive limit k sigma_z at the outlet

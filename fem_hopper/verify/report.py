@@ -24,7 +24,7 @@ ASSUMPTIONS = """\
 * Compression is positive throughout.
 * Every reference is independent of the FE model: closed forms, the slice
   theory (a separate code path sharing only the Case), the quoted numbers of the
-  paper and of SLICE_THEORY.md.
+  paper and the independent reference values of docs/theory.md.
 """
 
 

@@ -106,6 +106,15 @@ def wedge_mesh_for_case(case, h: float | None = None, half: bool = True) -> mesh
     return wedge_mesh(case.theta_w, case.z1, case.z2, h, half)
 
 
+def element_size_ratio(mesh: MeshTri, case: Case) -> float:
+    """The mesh's element size over the default's, h = (z2 - z1)/24: the square root
+    of the default mesh's triangle count over this one's on the same (half or whole)
+    wedge, both graded alike; 0.5 for a mesh of half the default element size."""
+    half = bool(mesh.p[0].min() > -1e-9)
+    default = wedge_mesh_for_case(case, half=half)
+    return math.sqrt(len(default.cells_dict["triangle"]) / mesh.t.shape[1])
+
+
 # a mesh fits its case where its outlet, surface and wall lie within this fraction of
 # the hopper's height (z2 - z1) of the case's: gmsh and `fem-hopper mesh` put their
 # nodes on the geometry to round-off, a mesh for another hopper misses by far more

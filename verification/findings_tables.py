@@ -1,0 +1,145 @@
+"""The tables of docs/findings.md, computed: the seed case by the theory and the 1D FE,
+and the paper's deformation theory against the flow theory.
+
+* ``--table seed``: the seed case (theta_w = 15 deg, N = 15, mu = phi = 30 deg, the
+  starter ``seed.toml``): the slice theory's key results beside the 1D FE's (400 P2
+  elements, the case's own discharge), and the largest difference of the 1D wall
+  pressure from the theory's, over the theory's maximum, at each recorded state.
+* ``--table integration``: the 1D model's integration-order study, the error of its
+  sigma_x at u1_bar = 20 against the theory (seed hopper, 200 P2 or 100 P1 elements)
+  with the default reduced rules and with full integration, which locks the
+  isochoric plastic flow (psi = 0: eps_x^p + eps_z^p = 0) in the passive zones.
+* ``--table deformation``: the outlet displacement u1_bar of the flow theory and of
+  the paper's deformation theory at the same xi (N = 15, theta_w = 15 and 30 deg), and
+  how much lower the latter is.
+
+    python verification/findings_tables.py --table seed
+    python verification/findings_tables.py --table deformation
+    python verification/findings_tables.py --table integration
+
+Normalised units (sigma_bar = sigma/(gamma z1), u1_bar = E u1/(gamma z1^2)),
+compression positive.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from importlib.resources import files
+from pathlib import Path
+
+import numpy as np
+
+from fem_hopper.case import case_from_dict, load_case
+from fem_hopper.post.key_results import FEKeyResults
+from fem_hopper.run import key_results, run
+from fem_hopper.theory.model import key_results as theory_key_results
+from fem_hopper.theory.slice_theory import SliceTheory
+
+XI = (1.01, 2.0, 6.0, 12.0)
+
+
+def seed_case():
+    """The starter seed case (``fem-hopper init``'s ``seed.toml``)."""
+    return load_case(Path(str(files("fem_hopper.starters").joinpath("seed.toml"))))
+
+
+def _fe_errors(case, th):
+    """{u1_bar: max |sigma_n FE - theory| / max sigma_n theory} at the recorded states,
+    and the FE's key results."""
+    errors = {}
+    acc = FEKeyResults(case)
+    for state, recorded, _ in run(case):
+        acc.add(state)
+        if not recorded:
+            continue
+        exact = th.snapshot(state.u1_bar).evaluate(state.z_bar)
+        ref = np.asarray(exact["sigma_x"]) * case.wall_factor
+        fe = state.wall_pressure(case.wall_factor)
+        errors[state.u1_bar] = float(np.abs(fe - ref).max() / np.abs(ref).max())
+    return errors, key_results(case, acc)
+
+
+def seed_table():
+    case = seed_case()
+    th = SliceTheory.from_case(case)
+    t = theory_key_results(case)
+    errors, fe = _fe_errors(case, th)
+    rows = ["| | theory | 1D FE, 400 P2 elements |", "|---|---|---|",
+            f"| eta_bar at the end of filling | {t['eta_bar_filling']:.6f} | "
+            f"{fe['eta_bar_filling']:.6f} |",
+            f"| u1_bar at the switch (the outlet's first passive yield) | "
+            f"{t['u1_bar_first_passive']:.6f} | {_num(fe['u1_bar_first_passive'])} |",
+            f"| u1_bar when fully passive (xi_bar) | {t['u1_bar_fully_passive']:.2f} "
+            f"({t['xi_bar_fully_passive']:.3f}) | {_num(fe['u1_bar_fully_passive_reached'])} "
+            "(the first fully passive increment) |",
+            f"| peak sigma_n_bar of the discharge (z_bar) | {t['sigma_n_bar_peak']:.4f} "
+            f"({t['z_bar_at_sigma_n_peak']:.3f}) | {fe['sigma_n_bar_peak']:.4f} "
+            f"({fe['z_bar_at_sigma_n_peak']:.3f}) |",
+            f"| overpressure local / global | {t['overpressure_local']:.3f} / "
+            f"{t['overpressure_global']:.4f} | {fe['overpressure_local']:.3f} / "
+            f"{fe['overpressure_global']:.4f} |",
+            "| max \\|sigma_n FE - theory\\| / max sigma_n theory at u1_bar = "
+            + ", ".join(f"{u:g}" for u in errors) + " | | "
+            + ", ".join(f"{e:.1e}" for e in errors.values()) + " |"]
+    return "\n".join(rows)
+
+
+def _num(x, digits=6):
+    return "-" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.{digits}g}"
+
+
+def deformation_table():
+    case = seed_case()
+    out = ["| xi_bar | " + " | ".join(f"{x:g}" for x in XI) + " |",
+           "|---|" + "---|" * len(XI)]
+    for theta_w in (15.0, 30.0):
+        th = SliceTheory.from_case(case)
+        a1 = math.tan(math.radians(theta_w + case.wall_friction)) / math.tan(
+            math.radians(theta_w))
+        flow = SliceTheory(th.nu, a1, th.k, case.N)
+        dfm = SliceTheory(th.nu, a1, th.k, case.N, deformation=True)
+        u = [(float(flow.u1_of_xi(x)), float(dfm.u1_of_xi(x))) for x in XI]
+        out.append(f"| theta_w = {theta_w:g} deg: u1_bar flow / deformation | "
+                   + " | ".join(f"{a:.5g} / {b:.5g}" for a, b in u) + " |")
+        out.append("| deformation theory lower by | "
+                   + " | ".join(f"{100 * (a - b) / a:.2g} %" for a, b in u) + " |")
+    return "\n".join(out)
+
+
+# (element order, its polynomial exactness of the rule, the points, which rule)
+RULES = ((2, 3, 2, "default"), (2, 5, 3, "full"), (1, 1, 1, "default"), (1, 3, 2, "full"))
+
+
+def integration_table():
+    out = ["| element | Gauss points | rule | max \\|sigma_x - theory\\| / max sigma_x at "
+           "u1_bar = 20 |", "|---|---|---|---|"]
+    for order, exact, points, rule in RULES:
+        case = case_from_dict({
+            "hopper": {"theta_w": 15.0, "wall_friction": 30.0, "z1": 1.0, "z2": 15.0},
+            "material": {"E": 1.0, "nu": 1 / 3, "phi": 30.0, "psi": 0.0, "c": 0.0,
+                         "gamma": 1.0},
+            "discharge": {"record": [20.0], "u1_bar_max": 20.0, "steps": 40},
+            "model": {"kind": "1d", "order": order, "intorder": exact,
+                      "elements": 100 * order}})
+        state = [s for s, recorded, _ in run(case) if recorded][-1]
+        ref = SliceTheory.from_case(case).snapshot(20.0).evaluate(state.z_bar)["sigma_x"]
+        error = np.abs(state.sigma_x_bar - ref).max() / np.abs(ref).max()
+        out.append(f"| P{order}, {100 * order} elements | {points} | {rule} | {error:.2g} |")
+    return "\n".join(out)
+
+
+TABLES = {"seed": seed_table, "deformation": deformation_table,
+          "integration": integration_table}
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--table", choices=tuple(TABLES), required=True)
+    a = p.parse_args(argv)
+    print(TABLES[a.table]())
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
