@@ -103,6 +103,29 @@ def _recorded(case, kind, folder, quiet=True, model=None, label=None) -> Recorde
     return Recorded(out, why, switches, peaks, o.summary, [r["u1_bar"] for r in rows])
 
 
+# the discharge fractions compared when the case names no states of its own
+DEFAULT_FRACTIONS = (0.25, 0.5, 0.75, 1.0)
+
+
+def compared_states(case: Case) -> Case:
+    """``case`` with the states to compare: its own ``record`` list, or, when it has
+    none, the end of filling and u1_bar_max times each of ``DEFAULT_FRACTIONS`` (so
+    that a comparison always covers the discharge, not the filling alone).
+
+    >>> from fem_hopper.case import case_from_dict
+    >>> c = case_from_dict({"hopper": {"theta_w": 30.0, "wall_friction": 20.0, "z1": 1.0,
+    ...                                "z2": 5.0},
+    ...                     "material": {"E": 1.0, "nu": 0.3, "phi": 30.0, "psi": 0.0,
+    ...                                  "c": 0.0, "gamma": 1.0},
+    ...                     "discharge": {"u1_bar_max": 8.0, "steps": 16}})
+    >>> compared_states(c).record
+    (2.0, 4.0, 6.0, 8.0)
+    """
+    if case.record:
+        return case
+    return with_overrides(case, record=tuple(f * case.u1_bar_max for f in DEFAULT_FRACTIONS))
+
+
 def _on_grid(z, zs, values):
     """Linear interpolation at z of the finite values (the 2D corner point has none)."""
     ok = np.isfinite(values)
@@ -142,6 +165,7 @@ def run_compare(case: Case, out, quiet: bool = True, check_mesh: bool = False) -
     (:class:`fem_hopper.output.progress.Progress`). With ``check_mesh`` the 2D model runs
     again on its mesh refined once (``2d_refined/``, :mod:`.compare_mesh`)."""
     out = Path(out)
+    case = compared_states(case)
     res = {m: _recorded(case, m, out / m, quiet) for m in MODELS}
     mesh = _mesh_check(case, out, quiet, res["2d"]) if check_mesh else None
     radial = radial_field(case.theta_w, case.wall_friction, case.phi)
