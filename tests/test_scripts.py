@@ -101,3 +101,10 @@ def test_the_readme_figure_is_drawn(tmp_path):
     out = tmp_path / "figure.png"
     script(VERIF / "readme_figure.py", "--out", out, cwd=tmp_path)
     assert out.stat().st_size > 20000
+
+
+def test_the_robustness_figure_is_drawn(tmp_path):
+    out = tmp_path / "robustness.png"
+    script(VERIF / "robustness_figure.py", "--out", out, cwd=tmp_path)
+    # two empty axes on this canvas make 17 kB; the points, labels and legends add more
+    assert out.stat().st_size > 40000
