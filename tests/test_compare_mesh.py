@@ -50,9 +50,16 @@ def test_the_refined_mesh_is_the_same_wedge_at_half_the_element_size():
     assert _longest_edge(fine.mesh) == pytest.approx(0.5 * _longest_edge(coarse.mesh),
                                                      rel=1e-12)
     from fem_hopper.session import model_summary
+    from fem_hopper.wedge.mesh import wedge_mesh_for_case
     summary = model_summary(fine)["mesh"]
-    assert summary == {"source": "generated", "refinements": 1,
-                       "triangles": fine.mesh.t.shape[1], "vertices": fine.mesh.p.shape[1]}
+    assert {k: summary[k] for k in ("source", "refinements", "triangles", "vertices")} == {
+        "source": "generated", "refinements": 1, "triangles": fine.mesh.t.shape[1],
+        "vertices": fine.mesh.p.shape[1]}
+    # the density against the default mesh (h = (z2 - z1)/24) of the same half wedge
+    default = len(wedge_mesh_for_case(case, half=True).cells_dict["triangle"])
+    assert summary["element_size_over_default"] == pytest.approx(
+        math.sqrt(default / fine.mesh.t.shape[1]), rel=1e-12)
+    assert "default_density_effect_on_grid" in summary
 
 
 def test_segment_forces_converge_along_the_refinements():
