@@ -66,19 +66,19 @@ def seed_table():
     t = theory_key_results(case)
     errors, fe = _fe_errors(case, th)
     rows = ["| | theory | 1D FE, 400 P2 elements |", "|---|---|---|",
-            f"| eta_bar at the end of filling | {t['eta_bar_filling']:.6f} | "
-            f"{fe['eta_bar_filling']:.6f} |",
-            f"| u1_bar at the switch (the outlet's first passive yield) | "
-            f"{t['u1_bar_first_passive']:.6f} | {_num(fe['u1_bar_first_passive'])} |",
-            f"| u1_bar when fully passive (xi_bar) | {t['u1_bar_fully_passive']:.2f} "
+            (f"| eta_bar at the end of filling | {t['eta_bar_filling']:.6f} | "
+            f"{fe['eta_bar_filling']:.6f} |"),
+            (f"| u1_bar at the switch (the outlet's first passive yield) | "
+            f"{t['u1_bar_first_passive']:.6f} | {_num(fe['u1_bar_first_passive'])} |"),
+            (f"| u1_bar when fully passive (xi_bar) | {t['u1_bar_fully_passive']:.2f} "
             f"({t['xi_bar_fully_passive']:.3f}) | {_num(fe['u1_bar_fully_passive_reached'])} "
-            "(the first fully passive increment) |",
-            f"| peak sigma_n_bar of the discharge (z_bar) | {t['sigma_n_bar_peak']:.4f} "
+            "(the first fully passive increment) |"),
+            (f"| peak sigma_n_bar of the discharge (z_bar) | {t['sigma_n_bar_peak']:.4f} "
             f"({t['z_bar_at_sigma_n_peak']:.3f}) | {fe['sigma_n_bar_peak']:.4f} "
-            f"({fe['z_bar_at_sigma_n_peak']:.3f}) |",
-            f"| overpressure local / global | {t['overpressure_local']:.3f} / "
+            f"({fe['z_bar_at_sigma_n_peak']:.3f}) |"),
+            (f"| overpressure local / global | {t['overpressure_local']:.3f} / "
             f"{t['overpressure_global']:.4f} | {fe['overpressure_local']:.3f} / "
-            f"{fe['overpressure_global']:.4f} |",
+            f"{fe['overpressure_global']:.4f} |"),
             "| max \\|sigma_n FE - theory\\| / max sigma_n theory at u1_bar = "
             + ", ".join(f"{u:g}" for u in errors) + " | | "
             + ", ".join(f"{e:.1e}" for e in errors.values()) + " |"]
@@ -112,8 +112,8 @@ RULES = ((2, 3, 2, "default"), (2, 5, 3, "full"), (1, 1, 1, "default"), (1, 3, 2
 
 
 def integration_table():
-    out = ["| element | Gauss points | rule | max \\|sigma_x - theory\\| / max sigma_x at "
-           "u1_bar = 20 |", "|---|---|---|---|"]
+    out = [("| element | Gauss points | rule | max \\|sigma_x - theory\\| / max sigma_x at "
+           "u1_bar = 20 |"), "|---|---|---|---|"]
     for order, exact, points, rule in RULES:
         case = case_from_dict({
             "hopper": {"theta_w": 15.0, "wall_friction": 30.0, "z1": 1.0, "z2": 15.0},
