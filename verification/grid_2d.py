@@ -24,9 +24,10 @@ total, and of each segment's envelope (its largest force over the run).
     python verification/grid_2d.py --meshes all --half --jobs 2 --out grid.csv
     python verification/grid_2d.py --table grid.csv           # the docs' table
 
-The shipped ``verification/grid_2d.csv`` is ``--meshes h,h/2 --half``; the h/4 and
-gmsh rows (``--meshes h/4,gmsh``, without the half-viscosity runs, which would double
-their hours) are added to it in parts as they are run, and are not in it yet.
+The shipped ``verification/grid_2d.csv`` is ``--meshes h,h/2 --half`` followed by the
+h/4 and gmsh rows (``--meshes h/4,gmsh``, without the half-viscosity runs, which would
+double their time), added in parts as they are run: the rows it holds of those meshes
+are the ones run so far.
 
 Compression positive; wall forces normalised by gamma z1^2.
 """
