@@ -42,6 +42,15 @@ def test_the_benchmarks_run(tmp_path):
     out = script(BENCH / "wall_force_convergence.py", "--sizes", "100,200", "--out",
                  tmp_path / "wfc.json", cwd=tmp_path)
     assert "u1_bar 4: max segment change" in out
+    speed = tmp_path / "speed.csv"
+    script(BENCH / "speed.py", "--out", speed, "--meshes", "h", "--repeats", "1",
+           "--discharge-steps", "2", cwd=tmp_path)
+    timed = rows(speed)
+    assert [r["model"] for r in timed] == ["theory", "1d", "2d"]
+    assert all(r["completed"] == "True" and float(r["seconds"]) > 0 for r in timed)
+    script(BENCH / "speed.py", "--figure", speed, "--png", tmp_path / "speed.png",
+           cwd=tmp_path)
+    assert (tmp_path / "speed.png").stat().st_size > 0
 
 
 def test_the_grid_and_its_noise_study_run_a_row(tmp_path):
