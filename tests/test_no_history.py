@@ -21,12 +21,26 @@ def _files():
     yield ROOT / "README.md"
 
 
+def _matches(pattern):
+    """'file:line: text' of every match of ``pattern`` in the tree's files, matched on
+    each file's whole text, so that a phrase broken across two lines is found too."""
+    found = []
+    for p in _files():
+        text = p.read_text(errors="replace")
+        for m in pattern.finditer(text):
+            line = text.count("\n", 0, m.start()) + 1
+            found.append(f"{p.relative_to(ROOT)}:{line}: {' '.join(m.group().split())}")
+    return found
+
+
 def test_no_file_tells_the_projects_history():
-    found = [f"{p.relative_to(ROOT)}:{i}: {line.strip()[:80]}"
-             for p in _files()
-             for i, line in enumerate(p.read_text(errors="replace").splitlines(), 1)
-             if HISTORY.search(line)]
+    found = _matches(HISTORY)
     assert not found, "\n".join(found)
+
+
+def test_a_phrase_broken_across_lines_is_found():
+    text = "a bar the\n    iss" + "ue measured"
+    assert HISTORY.search(text) and not HISTORY.search("an issue of the journal")
 
 
 # notes kept beside the repository, which a reader of it does not have (built from
@@ -36,10 +50,7 @@ OUTSIDE = re.compile("|".join([r"SLICE_" + r"THEORY", r"\.\./sha" + r"red\b",
 
 
 def test_no_file_cites_a_file_outside_the_repository():
-    found = [f"{p.relative_to(ROOT)}:{i}: {line.strip()[:80]}"
-             for p in _files()
-             for i, line in enumerate(p.read_text(errors="replace").splitlines(), 1)
-             if OUTSIDE.search(line)]
+    found = _matches(OUTSIDE)
     assert not found, "\n".join(found)
 
 

@@ -57,8 +57,8 @@ def test_shooting_agrees_with_an_adaptive_integrator(geometry, args):
 
 def test_the_slice_theory_passive_limit_sits_below_the_radial_field():
     """The slice theory's fully passive sigma_n/(gamma z) tends to F/(n - 1) at the
-    apex, F = k/(1 - tan mu tan theta_w), n = F (1 + tan mu / tan theta_w) - 1; the
-    issue measured 0.798 of the radial field for 15/30/40 (three digits quoted)."""
+    apex, F = k/(1 - tan mu tan theta_w), n = F (1 + tan mu / tan theta_w) - 1: 0.798
+    of the radial field for 15/30/40, the three digits docs/findings.md quotes."""
     th, mu, phi = 15.0, 30.0, 40.0
     k = (1 + math.sin(math.radians(phi))) / (1 - math.sin(math.radians(phi)))
     tm, tt = math.tan(math.radians(mu)), math.tan(math.radians(th))
