@@ -12,10 +12,15 @@ and the paper's deformation theory against the flow theory.
 * ``--table deformation``: the outlet displacement u1_bar of the flow theory and of
   the paper's deformation theory at the same xi (N = 15, theta_w = 15 and 30 deg), and
   how much lower the latter is.
+* ``--table radial``: near the outlet, the radial stress field's wall pressure beside
+  the slice theory's fully passive one at the apex (its closed-form limit) and the 2D
+  wedge's mean over 1.2 < z_bar < 3 at u1_bar = 15, as the quick verification suite
+  measured it (its record ``verification/verify_quick.json``).
 
     python verification/findings_tables.py --table seed
     python verification/findings_tables.py --table deformation
     python verification/findings_tables.py --table integration
+    python verification/findings_tables.py --table radial
 
 Normalised units (sigma_bar = sigma/(gamma z1), u1_bar = E u1/(gamma z1^2)),
 compression positive.
@@ -24,6 +29,7 @@ compression positive.
 from __future__ import annotations
 
 import argparse
+import json
 import math
 from importlib.resources import files
 from pathlib import Path
@@ -129,8 +135,51 @@ def integration_table():
     return "\n".join(out)
 
 
+# (theta_w, mu, phi) of the radial-field table; the first two are the 2D discharges of
+# check 8 of the verification suite
+RADIAL = ((15.0, 30.0, 40.0), (30.0, 30.0, 40.0), (30.0, 20.0, 30.0))
+VERIFY_RECORD = Path(__file__).resolve().parent / "verify_quick.json"
+
+
+def _slice_apex_limit(theta_w, mu, phi):
+    """The slice theory's fully passive sigma_n/(gamma z) at the apex, F/(n - 1), with
+    F = k/(1 - tan mu tan theta_w) and n = F (1 + tan mu / tan theta_w) - 1."""
+    k = (1 + math.sin(math.radians(phi))) / (1 - math.sin(math.radians(phi)))
+    tm, tt = math.tan(math.radians(mu)), math.tan(math.radians(theta_w))
+    f = k / (1 - tm * tt)
+    return f / (f * (1 + tm / tt) - 2)
+
+
+def _verify_2d_ratios(path=VERIFY_RECORD):
+    """{(theta_w, mu, phi): 2D / radial mean wall pressure} from a verify record."""
+    data = json.loads(Path(path).read_text())
+    out = {}
+    for check in data["checks"]:
+        for r in check["rows"]:
+            if r.get("threshold_name") == "radial.discharge_2d":
+                key = tuple(float(x) for x in r["case"].split()[2].rstrip(",").split("/"))
+                out[key] = r["value"]
+    return out
+
+
+def radial_table():
+    from fem_hopper.theory.radial import radial_field
+
+    fe = _verify_2d_ratios()
+    out = [("| theta_w / mu / phi (deg) | radial field: sigma_n / (gamma z) | slice theory, "
+            "fully passive at the apex | slice / radial | 2D / radial, mean over "
+            "1.2 < z_bar < 3 at u1_bar = 15 |"), "|---|---|---|---|---|"]
+    for case in RADIAL:
+        radial = radial_field(*case).sigma_n_over_gamma_z
+        slice_ = _slice_apex_limit(*case)
+        two = f"{fe[case]:.4f}" if case in fe else "-"
+        out.append(f"| {'/'.join(f'{x:g}' for x in case)} | {radial:.4f} | {slice_:.4f} | "
+                   f"{slice_ / radial:.3f} | {two} |")
+    return "\n".join(out)
+
+
 TABLES = {"seed": seed_table, "deformation": deformation_table,
-          "integration": integration_table}
+          "integration": integration_table, "radial": radial_table}
 
 
 def main(argv=None):
