@@ -34,7 +34,7 @@ import signal
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -99,84 +99,137 @@ def run_to_folder(case: Case, out, model=None, on_state: Callable | None = None,
     out = Path(out)
     kind = case.kind
     model = model_for(case) if model is None and kind != "theory" else model
-    if resume is None:
-        writer = RunWriter(out, case, kind)
-        switches, forces = [], {}
-        fe_results = FEKeyResults(case) if kind == "1d" else None
-    else:
-        writer = RunWriter(out, case, kind, resume=resume["writer"])
-        switches, forces, fe_results = resume["switches"], resume["forces"], resume["fe_results"]
-    # switches: increments reached by a branch switch past a bifurcation (2D);
-    # forces: u1_bar -> segment N_bar, for the regularisation check
-    unsettled = list(resume.get("unsettled", [])) if resume else []
-    # increments reached by the solver's viscosity homotopy after the cut-backs
-    walks = list(resume.get("viscous_walks", [])) if resume else []
-    status, reason, where, code, stopped_on = "completed", "", "", 0, ""
-    in_filling = False
     check = check_regularisation and kind == "2d" and checks_viscosity(model)
     check_mesh = check_mesh and kind == "2d"
-
+    writer = RunWriter(out, case, kind, resume=resume and resume["writer"])
+    log = RunLog.start(case, check or check_mesh, resume)
     saved = [len(writer.recorded) if resume else -1]   # recorded States on disk
 
     def save(position):
         _save_checkpoint(out, {"case": case, "check_regularisation": check_regularisation,
-                               "check_mesh": check_mesh,
-                               "driver": position, "writer": writer.snapshot(),
-                               "switches": switches, "forces": forces,
-                               "unsettled": unsettled, "viscous_walks": walks,
-                               "fe_results": fe_results}, saved)
+                               "check_mesh": check_mesh, "driver": position,
+                               "writer": writer.snapshot(), **log.snapshot()}, saved)
 
+    ending = Ending()
     try:
         for state, recorded, cuts in run(case, model, resume=resume and resume["driver"],
                                          checkpoint=None if kind == "theory" else save):
             with _interrupt_deferred():
                 writer.add(state, recorded, cuts)
-                if fe_results is not None:
-                    fe_results.add(state)
-                if check or check_mesh:
-                    forces[round(state.u1_bar, 9)] = segment_normal_forces(case, state)
-                if math.isfinite(state.branch_eigenvalue):
-                    switches.append({"u1_bar": state.u1_bar,
-                                     "eigenvalue": state.branch_eigenvalue})
-                if not state.contact_settled:
-                    unsettled.append(state.u1_bar)
-                if state.viscous_walk:
-                    # the homotopy ends on the model's own rate-independent solve:
-                    # its answer's viscous ratio is 0
-                    walks.append({"load": state.load_factor, "u1_bar": state.u1_bar,
-                                  "viscous_ratio": 0.0,
-                                  "relaxation_steps": state.relaxation_steps})
+                log.add(case, state)
                 if on_state is not None:
                     on_state(state)
-    except SolverError as exc:
-        status, reason, where, code, stopped_on = "failed", str(exc), exc.where, 1, exc.kind
-        in_filling = exc.filling
-    except KeyboardInterrupt as exc:
-        term = exc.args == (TERMINATED,)
-        status, code = "interrupted", 143 if term else 130
-        reason = "terminated (SIGTERM)" if term else "interrupted by the user (Ctrl-C)"
-        where = f"step {writer.last.step}" if writer.last else "the start"
-    extra = {"stopped_on": stopped_on} if stopped_on else {}
-    if status != "completed" and writer.record_last():
+    except (SolverError, KeyboardInterrupt) as exc:
+        ending = Ending.of(exc, writer)
+    extra = ending.summary_fields()
+    if not ending.completed and writer.record_last():
         extra["last_converged_recorded"] = True
     if kind == "2d":
-        extra.update(model_summary(model), branch_switches=switches, viscous_walks=walks,
-                     contact=_contact_summary(writer, unsettled))
-        if status == "completed" and (check or check_mesh):
+        extra.update(model_summary(model), **log.summary_fields(writer))
+        if ending.completed and (check or check_mesh):
             t0 = time.perf_counter()
-            extra.update(_checks(case, model, forces, extra, check, check_mesh, on_check))
+            extra.update(_checks(case, model, log.forces, extra, check, check_mesh, on_check))
             # elapsed_seconds holds the checks' runs too; the run's own time is the rest
             extra["check_seconds"] = time.perf_counter() - t0
-    results = key_results(case, fe_results) if status == "completed" else {}
-    summary = writer.finish(status, reason, where, results, extra or None)
+    results = key_results(case, log.fe_results) if ending.completed else {}
+    summary = writer.finish(ending.status, ending.reason, ending.where, results,
+                            extra or None)
     if plots:
         write_plots(out, case, kind, writer.recorded, writer.history,
-                    _theory_reference(case, writer) if status == "completed" else None)
-    hint = failure_hint(case, in_filling) if status == "failed" else ""
-    if status == "completed":
+                    _theory_reference(case, writer) if ending.completed else None)
+    hint = failure_hint(case, ending.in_filling) if ending.status == "failed" else ""
+    if ending.completed:
         for name in (CHECKPOINT, RECORDED):
             (out / name).unlink(missing_ok=True)
-    return Outcome(status, reason, where, code, summary, writer, hint, model)
+    return Outcome(ending.status, ending.reason, ending.where, ending.code, summary,
+                   writer, hint, model)
+
+
+@dataclass(frozen=True)
+class Ending:
+    """How the loop over a run's increments ended: "completed", "failed" (a
+    SolverError: its message, where, the exit code 1, what it stopped on, whether in
+    filling) or "interrupted" (Ctrl-C, exit 130, or SIGTERM, exit 143)."""
+
+    status: str = "completed"
+    reason: str = ""
+    where: str = ""
+    code: int = 0
+    stopped_on: str = ""
+    in_filling: bool = False
+
+    @classmethod
+    def of(cls, exc, writer):
+        """The ending an exception of the loop makes (``writer``: where it was)."""
+        if isinstance(exc, SolverError):
+            return cls("failed", str(exc), exc.where, 1, exc.kind, exc.filling)
+        if exc.args == (TERMINATED,):
+            reason, code = "terminated (SIGTERM)", 143
+        else:
+            reason, code = "interrupted by the user (Ctrl-C)", 130
+        where = f"step {writer.last.step}" if writer.last else "the start"
+        return cls("interrupted", reason, where, code)
+
+    @property
+    def completed(self):
+        return self.status == "completed"
+
+    def summary_fields(self):
+        return {"stopped_on": self.stopped_on} if self.stopped_on else {}
+
+
+@dataclass
+class RunLog:
+    """What a run keeps of its increments beside the writer's files, for
+    summary.json and the checks: the FE key results (1D), the wall segment forces
+    (u1_bar -> N_bar, where a check will compare them), the increments a branch switch
+    reached (2D, with the eigenvalue), those whose contact set was still changing, and
+    those the viscosity homotopy reached after the cut-backs. Kept in the checkpoint
+    (:meth:`snapshot`) so that a resumed run's summary equals an uninterrupted one's."""
+
+    fe_results: FEKeyResults | None
+    keep_forces: bool
+    forces: dict = field(default_factory=dict)
+    switches: list = field(default_factory=list)
+    unsettled: list = field(default_factory=list)
+    walks: list = field(default_factory=list)
+
+    @classmethod
+    def start(cls, case, keep_forces, resume=None):
+        """A new log, or the checkpoint's (``resume``)."""
+        if resume is None:
+            return cls(FEKeyResults(case) if case.kind == "1d" else None, keep_forces)
+        return cls(resume["fe_results"], keep_forces, resume["forces"],
+                   resume["switches"], list(resume.get("unsettled", [])),
+                   list(resume.get("viscous_walks", [])))
+
+    def add(self, case, state):
+        if self.fe_results is not None:
+            self.fe_results.add(state)
+        if self.keep_forces:
+            self.forces[round(state.u1_bar, 9)] = segment_normal_forces(case, state)
+        if math.isfinite(state.branch_eigenvalue):
+            self.switches.append({"u1_bar": state.u1_bar,
+                                  "eigenvalue": state.branch_eigenvalue})
+        if not state.contact_settled:
+            self.unsettled.append(state.u1_bar)
+        if state.viscous_walk:
+            # the homotopy ends on the model's own rate-independent solve: its
+            # answer's viscous ratio is 0
+            self.walks.append({"load": state.load_factor, "u1_bar": state.u1_bar,
+                               "viscous_ratio": 0.0,
+                               "relaxation_steps": state.relaxation_steps})
+
+    def snapshot(self):
+        """The checkpoint's fields of the log."""
+        return {"switches": self.switches, "forces": self.forces,
+                "unsettled": self.unsettled, "viscous_walks": self.walks,
+                "fe_results": self.fe_results}
+
+    def summary_fields(self, writer):
+        """summary.json's fields of a 2D run's log."""
+        return {"branch_switches": self.switches, "viscous_walks": self.walks,
+                "contact": _contact_summary(writer, self.unsettled)}
 
 
 def _checks(case, model, forces, extra, check, check_mesh, on_check):
