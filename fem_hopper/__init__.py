@@ -21,7 +21,7 @@ Layout (each room may import only the rooms above it in this list, and its own):
 * ``session``: one run of one case written into one folder (``run``, ``compare``);
 * ``studies/``: compare and chart;
 * ``verify/``: the verification suite;
-* ``cli``: the command line.
+* ``cli``: the command line, one module a command.
 
 The models and the runner load scikit-fem and SciPy, so the package exports them
 on first use (``fem_hopper.WedgeFE`` imports :mod:`fem_hopper.wedge.model` when

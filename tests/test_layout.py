@@ -23,11 +23,9 @@ RANK = {"errors": 0, "state": 0, "material": 0, "starters": 0, "case": 1, "solve
         "theory": 2, "model1d": 3, "wedge": 3, "admission": 4, "run": 5, "output": 6,
         "checks": 7, "session": 8, "studies": 9, "verify": 10, "cli": 11, "__main__": 12,
         "__init__": 13}
-# the top level's modules: the entry points, the exceptions and the State
-TOP_LEVEL = {"__init__", "__main__", "cli", "admission", "run", "session", "errors", "state"}
-# the modules whose imports may wait until they are needed: the command line's (each
-# command's module when that command runs) and the package's heavy exports (PEP 562)
-LAZY = {"fem_hopper.cli", "fem_hopper"}
+# the top level's modules: the entry points, the exceptions and the State (the
+# command line is a room of its own, one module a command)
+TOP_LEVEL = {"__init__", "__main__", "admission", "run", "session", "errors", "state"}
 
 
 def _modules():
@@ -41,6 +39,10 @@ def _modules():
 
 
 MODULES = _modules()
+# the modules whose imports may wait until they are needed: the command line's room
+# (each command's module when that command runs, and in ``check`` the mesh reader,
+# which loads scikit-fem) and the package's heavy exports (PEP 562)
+LAZY = {"fem_hopper"} | {name for name in MODULES if name.startswith("fem_hopper.cli")}
 
 
 def _room(name):
