@@ -1,5 +1,4 @@
-"""``fem-hopper init DIR``: the starter case files.
-"""
+"""``fem-hopper init DIR``: the starter case files, and what to run next."""
 
 from __future__ import annotations
 
@@ -17,7 +16,7 @@ def main(args):
     there = [n for n in starters.NAMES if (out / n).exists()]
     if there and not args.force:
         return err(f"init {out}: {there[0]} exists (use --force to overwrite the starter "
-                    "files; nothing else in the folder is touched)")
+                   "files; nothing else in the folder is touched)")
     out.mkdir(parents=True, exist_ok=True)
     for name in starters.NAMES:
         (out / name).write_text(starters.text(name))

@@ -54,14 +54,14 @@ def _resume(args):
     if (args.case or args.out or args.model or args.mesh or args.check_regularisation
             or args.check_mesh):
         return err(f"--resume {args.resume} continues that run with its own case and "
-                    "settings: give no CASE, --out, --model, --mesh, "
-                    "--check-regularisation or --check-mesh with it")
+                   "settings: give no CASE, --out, --model, --mesh, "
+                   "--check-regularisation or --check-mesh with it")
     out = Path(args.resume)
     try:
         data = load_checkpoint(out)
     except FileNotFoundError:
         return err(f"--resume {out}: no {CHECKPOINT} there (only a stopped 1d or 2d run "
-                    "can be resumed; a completed run removes its checkpoint)")
+                   "can be resumed; a completed run removes its checkpoint)")
     case = data["case"]
     pos = data["driver"]
     if not args.quiet:

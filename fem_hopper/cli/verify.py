@@ -17,7 +17,7 @@ def main(args):
     vdir = Path(args.verification_dir) if args.verification_dir else VERIFICATION_DIR
     if not (vdir / "thresholds.toml").is_file():
         return err(f"--verification-dir {vdir} has no thresholds.toml (expected a folder "
-                    "like the package's fem_hopper/verify/data)")
+                   "like the package's fem_hopper/verify/data)")
     load_thresholds(vdir / "thresholds.toml")  # a bad file stops here, before any output
     checks = CHECKS
     if args.only:
