@@ -128,9 +128,10 @@ def figure(rows, png):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.ticker
 
     fig, (left, right) = plt.subplots(1, 2, figsize=(10, 3.8))
-    labels = [f"{r['model']} {r['mesh']}".strip() for r in rows]
+    labels = [f"{r['model']} {r['mesh']} ({r['job']})".replace("  ", " ") for r in rows]
     left.barh(labels, [float(r["seconds"]) for r in rows], color="tab:blue")
     left.set_xscale("log")
     left.set_xlabel("seconds for the whole run (log)")
@@ -143,7 +144,9 @@ def figure(rows, png):
     for r, xi in zip(two, x):
         right.annotate(f"{r['mesh']}: {r['elements']} triangles",
                        (xi, float(r["ms_per_iteration"])), textcoords="offset points",
-                       xytext=(4, -10), fontsize=7)
+                       xytext=(6, -12), ha="left", fontsize=7)
+    right.set_xlim(min(x) / 1.5, max(x) * 3)
+    right.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
     right.set_xlabel("unknowns")
     right.set_ylabel("ms per Newton iteration")
     right.set_title("2D: cost of one iteration (assembly, return map, solve)", fontsize=10)
