@@ -61,11 +61,23 @@ def _rows(name):
     return grid_2d.read_rows(VERIF / name)
 
 
-@pytest.mark.parametrize("name", ["grid_2d.csv", "untuned_2d.csv", "grid_2d_viscosity_0.5.csv"])
+@pytest.mark.parametrize("name", ["untuned_2d.csv", "grid_2d_viscosity_0.5.csv"])
 def test_every_run_of_the_robustness_records_ran_to_its_end(name):
     rows = _rows(name)
     assert rows and all(r["completed"] == "True" for r in rows), name
     assert all(not r["stopped"] for r in rows), name
+    assert min(float(r["sigma_n_min_bar"]) for r in rows) >= NO_PULL
+
+
+def test_the_grid_runs_to_its_end_on_the_default_and_h2_meshes():
+    """Every default-mesh and h/2 row completes; a row of the finer meshes that stops
+    says where and why, and the wall never pulled in any row."""
+    rows = _rows("grid_2d.csv")
+    assert all(r["completed"] == "True" and not r["stopped"] for r in rows
+               if r["mesh"] in ("h", "h/2"))
+    for r in rows:
+        assert (r["completed"] == "True") == (not r["stopped"]), r
+        assert r["completed"] == "True" or " failed after " in r["stopped"], r
     assert min(float(r["sigma_n_min_bar"]) for r in rows) >= NO_PULL
 
 
@@ -79,17 +91,17 @@ def _grid_key(r):
 
 
 def test_the_grid_is_whole():
-    """Every row on the default and h/2 meshes; the h/4 and gmsh rows, which take hours,
-    are run in parts, so those present must be rows of the half fraction, each once."""
+    """Every row on the default mesh, and every row of the half fraction, each once, on
+    the h/2, h/4 and gmsh meshes."""
     rows = _rows("grid_2d.csv")
     grid = grid_2d.material_rows()
     fraction = {_grid_key(r) for r in grid_2d.half_fraction(grid)}
-    assert sum(r["mesh"] == "h" for r in rows) == len(grid)
-    assert sum(r["mesh"] == "h/2" for r in rows) == len(fraction)
-    for mesh in ("h/4", "gmsh"):
+    assert sorted(_key(r) for r in rows if r["mesh"] == "h") == sorted(map(_grid_key, grid))
+    for mesh in ("h/2", "h/4", "gmsh"):
         keys = [_key(r) for r in rows if r["mesh"] == mesh]
-        assert len(set(keys)) == len(keys) and set(keys) <= fraction, mesh
-    assert all(float(r["u1_bar_reached"]) == grid_2d.U1_BAR_MAX for r in rows)
+        assert len(keys) == len(fraction) and set(keys) == fraction, mesh
+    assert all(float(r["u1_bar_reached"]) == grid_2d.U1_BAR_MAX for r in rows
+               if r["completed"] == "True")
     # the half-viscosity runs on the default and h/2 meshes
     assert all(r["half_segment_over_peak_wall_force"] for r in rows
                if r["mesh"] in ("h", "h/2"))

@@ -26,8 +26,7 @@ total, and of each segment's envelope (its largest force over the run).
 
 The shipped ``verification/grid_2d.csv`` is ``--meshes h,h/2 --half`` followed by the
 h/4 and gmsh rows (``--meshes h/4,gmsh``, without the half-viscosity runs, which would
-double their time), added in parts as they are run: the rows it holds of those meshes
-are the ones run so far.
+double their time).
 
 Compression positive; wall forces normalised by gamma z1^2.
 """
