@@ -41,7 +41,7 @@ def main(argv=None):
         sweep.write_text(sweep_text(tuple(int(x) for x in args.points.split(","))))
         out = Path(tmp) / "chart"
         t0 = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "fem_hopper.cli", "chart", str(sweep),
+        subprocess.run([sys.executable, "-m", "fem_hopper", "chart", str(sweep),
                         "--out", str(out), "--workers", str(args.workers), "--quiet"],
                        check=True)
         wall = time.perf_counter() - t0

@@ -16,6 +16,8 @@ from .common import err
 
 
 def main(args):
+    """``fem-hopper chart``: the sweep into chart.csv and its heat maps; the exit
+    status."""
     grid, nu, model = load_sweep(args.sweep)
     if args.workers < 1:
         return err(f"--workers {args.workers} is not >= 1")

@@ -16,6 +16,8 @@ from .common import err, mesh_argument
 
 
 def main(args):
+    """``fem-hopper check``: print the case's derived quantities and per model whether
+    it runs; the exit status (2 on the case's own model's refusal)."""
     case = load_case(args.case)
     if args.mesh:
         problem = mesh_argument(args.mesh)

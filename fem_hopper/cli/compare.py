@@ -14,6 +14,8 @@ from .common import err
 
 
 def main(args):
+    """``fem-hopper compare``: the three models on one case into its folder; the exit
+    status."""
     case = load_case(args.case)
     check_compare(case)
     problem = prepare_out_dir(args.out, args.force, own=("comparison.csv", "comparison.md",

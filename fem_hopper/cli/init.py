@@ -10,6 +10,7 @@ from .common import err
 
 
 def main(args):
+    """``fem-hopper init``: write the starter cases; the exit status."""
     out = Path(args.dir)
     if out.exists() and not out.is_dir():
         return err(f"init {out}: exists and is not a folder")

@@ -13,6 +13,7 @@ from .common import err
 
 
 def main(args):
+    """``fem-hopper mesh``: write the case's mesh; the exit status."""
     # the case's own [model] mesh may be the file this makes: it need not exist
     case = load_case(args.case, mesh_file=False)
     if args.h is not None and not args.h > 0:

@@ -19,6 +19,8 @@ from .common import err, mesh_argument
 
 
 def main(args):
+    """``fem-hopper run``: a run (or ``--resume``) into its folder; the exit status (0,
+    1 on a stop, 2 on bad input, 130/143 interrupted)."""
     if args.resume:
         return _resume(args)
     if not args.case or not args.out:

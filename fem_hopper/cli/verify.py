@@ -14,6 +14,8 @@ from .common import err
 
 
 def main(args):
+    """``fem-hopper verify``: the suite into its report folder; the exit status (1 when
+    a row fails)."""
     vdir = Path(args.verification_dir) if args.verification_dir else VERIFICATION_DIR
     if not (vdir / "thresholds.toml").is_file():
         return err(f"--verification-dir {vdir} has no thresholds.toml (expected a folder "
