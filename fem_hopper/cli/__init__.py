@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import sys
 from importlib.metadata import PackageNotFoundError, version
 
 from ..errors import CaseError, TheoryInvalidError
@@ -125,6 +124,3 @@ def main(argv=None):
     except (CaseError, TheoryInvalidError) as exc:
         return err(str(exc))
 
-
-if __name__ == "__main__":
-    sys.exit(main())
