@@ -57,6 +57,9 @@ class State:
     # the critical eigenvalue of the tangent when this increment was reached by a
     # branch switch at a bifurcation (solver.recoveries.BranchSwitch), else nan
     branch_eigenvalue: float = float("nan")
+    # True where the increment was reached by Newton without its stall stop, the last
+    # recovery (solver.recoveries.PatientNewton)
+    patient_newton: bool = False
     # the wall values are read above this z_bar only: the 2D outlet corner is a
     # stress singularity (-inf: everywhere, the slice models)
     corner_z_bar: float = float("-inf")

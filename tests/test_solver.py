@@ -19,6 +19,7 @@ from fem_hopper.solver import (
     Converged,
     Evaluation,
     Newton,
+    PatientNewton,
     Position,
     Settings,
     Step,
@@ -76,6 +77,33 @@ def test_a_stalled_solve_stops_early_and_says_why():
     # six iterations that do not halve the best residual before them, from the
     # eighth on: the first chance is the eighth iteration
     assert result.iterations == 8
+
+
+class LongPlateau(Cubic):
+    """R stuck at the load while w < 11, each correction moving w by 1 (region changes
+    that settle late), then the cubic in w - 11."""
+
+    def evaluate(self, w, state, load):
+        if w[0] < 11 - 1e-9:
+            r = np.full(1, load)
+            return Evaluation(r, None, {}, r)
+        return super().evaluate(w - 11, state, load)
+
+    def correction(self, ev, dwb):
+        return np.ones(1) if ev.tangent is None else super().correction(ev, dwb)
+
+
+def test_the_patient_newton_recovery_leaves_a_plateau_the_stall_stop_gives_up_on():
+    """The stall stop gives up at the eighth iteration; without it the solve leaves the
+    plateau at the twelfth and converges to the cubic's root (w - 11 = 2 at load 10)
+    within the same iteration limit."""
+    newton = Newton(LongPlateau(), 1e-12, 25)
+    step = Step(np.zeros(1), {}, {}, 0.0, 0.0, 1.0, 0.0)
+    assert newton.solve(np.zeros(1), {}, 1.0, 0.0).reason.startswith("stalled")
+    result = PatientNewton().attempt(newton, step)
+    assert result.converged and 12 < result.iterations <= 25
+    assert float(result.w[0] - 11) + float(result.w[0] - 11) ** 3 == pytest.approx(1.0)
+    assert PatientNewton.marks["patient_newton"]
 
 
 def test_a_mechanism_is_told_from_a_failure():

@@ -15,9 +15,9 @@ model hands the solver its equations and its recoveries).
 from .driver import Converged, Position, Settings, run_increments
 from .newton import Newton, NewtonResult, Step, sparse_correction
 from .protocol import Evaluation
-from .recoveries import BranchSwitch, ViscousHomotopy
+from .recoveries import BranchSwitch, PatientNewton, ViscousHomotopy
 from .steps import StepController, Target, loading_programme
 
-__all__ = ["BranchSwitch", "Converged", "Evaluation", "Newton", "NewtonResult", "Position",
+__all__ = ["BranchSwitch", "Converged", "Evaluation", "Newton", "NewtonResult", "PatientNewton", "Position",
            "Settings", "Step", "StepController", "Target", "ViscousHomotopy",
            "loading_programme", "run_increments", "sparse_correction"]

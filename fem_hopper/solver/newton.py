@@ -154,6 +154,11 @@ class Newton:
         """The same method, tolerance and limit, for another problem."""
         return Newton(problem, self.tol, self.max_iterations, self.line_search, self.stall)
 
+    def patient(self) -> Newton:
+        """The same method without the stall stop (it still stops on divergence)."""
+        return Newton(self.problem, self.tol, self.max_iterations, self.line_search,
+                      stall=False)
+
     def residual_scale(self, R, load):
         p = self.problem
         return max(_norm(load * p.weight), _norm(R[p.prescribed_dofs]), 1e-300)

@@ -153,6 +153,26 @@ class ViscousHomotopy:
         return failed
 
 
+class PatientNewton:
+    """The step solved by Newton without its stall stop.
+
+    Why: the driver's Newton gives up on a solve whose residual sits on a plateau
+    (points of the return map changing region from one iteration to the next)
+    because a shorter step costs less than the rest of its iteration limit. At the
+    smallest step there is no shorter one, and such a solve may still leave its
+    plateau within the limit: on seed-2026 case 2 of ``verification/untuned_2d.py``
+    (a regularised wall at mu = phi on 2592 triangles) Newton without the stall stop
+    fills the hopper where the stopped solves left the run at 87 % of gravity. It is
+    the last recovery: a patient solve that fails costs the whole iteration limit.
+    """
+
+    name = "a patient Newton"
+    marks = MappingProxyType({"patient_newton": True})
+
+    def attempt(self, newton, step: Step) -> NewtonResult:
+        return step.solve(newton.patient())
+
+
 class BranchSwitch:
     """The step started from the converged state pushed along the critical mode of
     its tangent.

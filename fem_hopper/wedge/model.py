@@ -41,7 +41,7 @@ import scipy.sparse as sp
 
 from ..case import Case
 from ..solver.protocol import Evaluation
-from ..solver.recoveries import BranchSwitch, ViscousHomotopy
+from ..solver.recoveries import BranchSwitch, PatientNewton, ViscousHomotopy
 from .assembly import PlaneStrainFE
 from .branch import critical_modes, nearest_eigenpair
 from .contact import WallContact
@@ -97,7 +97,7 @@ class WedgeFE:
         homotopy = ViscousHomotopy(self.regularised, self.commit)
         self.start = homotopy if case.plasticity else None
         self.recoveries = ((BranchSwitch(self.critical_modes, self.prescribed,
-                                         self.prescribed_dofs), homotopy)
+                                         self.prescribed_dofs), homotopy, PatientNewton())
                            if case.plasticity else ())
 
     # -- the solver's questions ------------------------------------------------
