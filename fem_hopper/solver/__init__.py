@@ -18,6 +18,6 @@ from .protocol import Evaluation
 from .recoveries import BranchSwitch, PatientNewton, ViscousHomotopy
 from .steps import StepController, Target, loading_programme
 
-__all__ = ["BranchSwitch", "Converged", "Evaluation", "Newton", "NewtonResult", "PatientNewton", "Position",
-           "Settings", "Step", "StepController", "Target", "ViscousHomotopy",
-           "loading_programme", "run_increments", "sparse_correction"]
+__all__ = ["BranchSwitch", "Converged", "Evaluation", "Newton", "NewtonResult",
+           "PatientNewton", "Position", "Settings", "Step", "StepController", "Target",
+           "ViscousHomotopy", "loading_programme", "run_increments", "sparse_correction"]
