@@ -61,7 +61,8 @@ def _rows(name):
     return grid_2d.read_rows(VERIF / name)
 
 
-@pytest.mark.parametrize("name", ["untuned_2d.csv", "grid_2d_viscosity_0.5.csv"])
+@pytest.mark.parametrize("name", ["untuned_2d.csv", "untuned_2d_seed2026.csv",
+                                  "grid_2d_viscosity_0.5.csv"])
 def test_every_run_of_the_robustness_records_ran_to_its_end(name):
     rows = _rows(name)
     assert rows and all(r["completed"] == "True" for r in rows), name
