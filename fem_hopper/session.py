@@ -183,8 +183,9 @@ class RunLog:
     """What a run keeps of its increments beside the writer's files, for
     summary.json and the checks: the FE key results (1D), the wall segment forces
     (u1_bar -> N_bar, where a check will compare them), the increments a branch switch
-    reached (2D, with the eigenvalue), those whose contact set was still changing, and
-    those the viscosity homotopy reached after the cut-backs. Kept in the checkpoint
+    reached (2D, with the eigenvalue), those whose contact set was still changing,
+    those the viscosity homotopy reached after the cut-backs and those Newton without
+    its stall stop reached, the last recovery. Kept in the checkpoint
     (:meth:`snapshot`) so that a resumed run's summary equals an uninterrupted one's."""
 
     fe_results: FEKeyResults | None
@@ -193,6 +194,7 @@ class RunLog:
     switches: list = field(default_factory=list)
     unsettled: list = field(default_factory=list)
     walks: list = field(default_factory=list)
+    patient: list = field(default_factory=list)
 
     @classmethod
     def start(cls, case, keep_forces, resume=None):
@@ -201,7 +203,8 @@ class RunLog:
             return cls(FEKeyResults(case) if case.kind == "1d" else None, keep_forces)
         return cls(resume["fe_results"], keep_forces, resume["forces"],
                    resume["switches"], list(resume.get("unsettled", [])),
-                   list(resume.get("viscous_walks", [])))
+                   list(resume.get("viscous_walks", [])),
+                   list(resume.get("patient_newton", [])))
 
     def add(self, case, state):
         if self.fe_results is not None:
@@ -219,16 +222,19 @@ class RunLog:
             self.walks.append({"load": state.load_factor, "u1_bar": state.u1_bar,
                                "viscous_ratio": 0.0,
                                "relaxation_steps": state.relaxation_steps})
+        if state.patient_newton:
+            self.patient.append({"load": state.load_factor, "u1_bar": state.u1_bar})
 
     def snapshot(self):
         """The checkpoint's fields of the log."""
         return {"switches": self.switches, "forces": self.forces,
                 "unsettled": self.unsettled, "viscous_walks": self.walks,
-                "fe_results": self.fe_results}
+                "patient_newton": self.patient, "fe_results": self.fe_results}
 
     def summary_fields(self, writer):
         """summary.json's fields of a 2D run's log."""
         return {"branch_switches": self.switches, "viscous_walks": self.walks,
+                "patient_newton": self.patient,
                 "contact": _contact_summary(writer, self.unsettled)}
 
 

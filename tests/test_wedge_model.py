@@ -54,6 +54,10 @@ def test_run_2d_writes_fields_that_pyvista_reads(wedge_file, tmp_path):
     case = wedge_file({"u1_bar_max": 0.5, "steps": 2, "record": [0.5]})
     r = cli("run", case, "--out", out, "--quiet")
     assert r.returncode == 0, r.stderr
+    # the solver's log of how increments were reached: none needed a recovery here
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["branch_switches"] == summary["patient_newton"] == []
+    assert isinstance(summary["viscous_walks"], list)
     grid = pv.read(out / "fields" / "state_0001.vtu")
     for name in ("displacement", "stress", "sigma_1", "sigma_3",
                  "plastic_strain", "plastic_fraction"):
