@@ -40,11 +40,11 @@ def _counted(model):
     """The model with its Newton corrections counted (one per iteration)."""
     if model is None:
         return None
-    count = model.correction
+    original = model.correction
 
     def correction(*args, **kwargs):
         correction.calls += 1
-        return count(*args, **kwargs)
+        return original(*args, **kwargs)
     correction.calls = 0
     model.correction = correction
     return model

@@ -39,7 +39,9 @@ import numpy as np
 from fem_hopper.case import case_from_dict, load_case
 from fem_hopper.post.key_results import FEKeyResults
 from fem_hopper.run import key_results, run
+from fem_hopper.theory.en1991 import exponent_n
 from fem_hopper.theory.model import key_results as theory_key_results
+from fem_hopper.theory.radial import radial_field
 from fem_hopper.theory.slice_theory import SliceTheory
 
 XI = (1.01, 2.0, 6.0, 12.0)
@@ -143,11 +145,12 @@ VERIFY_RECORD = Path(__file__).resolve().parent / "verify_quick.json"
 
 def _slice_apex_limit(theta_w, mu, phi):
     """The slice theory's fully passive sigma_n/(gamma z) at the apex, F/(n - 1), with
-    F = k/(1 - tan mu tan theta_w) and n = F (1 + tan mu / tan theta_w) - 1."""
+    F = k/(1 - tan mu tan theta_w) and n the EN 1991-4 exponent of that F (the slice
+    balance's, :func:`fem_hopper.theory.en1991.exponent_n`)."""
     k = (1 + math.sin(math.radians(phi))) / (1 - math.sin(math.radians(phi)))
-    tm, tt = math.tan(math.radians(mu)), math.tan(math.radians(theta_w))
-    f = k / (1 - tm * tt)
-    return f / (f * (1 + tm / tt) - 2)
+    tm = math.tan(math.radians(mu))
+    f = k / (1 - tm * math.tan(math.radians(theta_w)))
+    return f / (exponent_n(f, tm, theta_w) - 1)
 
 
 def _verify_2d_ratios(path=VERIFY_RECORD):
@@ -163,8 +166,6 @@ def _verify_2d_ratios(path=VERIFY_RECORD):
 
 
 def radial_table():
-    from fem_hopper.theory.radial import radial_field
-
     fe = _verify_2d_ratios()
     out = [("| theta_w / mu / phi (deg) | radial field: sigma_n / (gamma z) | slice theory, "
             "fully passive at the apex | slice / radial | 2D / radial, mean over "
