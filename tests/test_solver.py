@@ -141,6 +141,18 @@ def test_the_step_controller_lands_on_every_target_and_grows_back():
     assert StepController(0.5 ** 10, 0.5).accepted(GROW_ITERATIONS + 1).size == 0.5
 
 
+def test_at_a_new_target_a_cut_controller_tries_the_whole_increment_once():
+    cut = StepController(0.5 ** 10, 0.5 ** 6)
+    probe = cut.new_target()
+    assert probe.size == 1.0
+    # its failure goes back to the size reached, not down from the whole increment
+    assert probe.cut().size == 0.5 ** 6 and probe.cut().reached is None
+    # its success keeps the whole increment
+    assert probe.accepted(GROW_ITERATIONS + 5).size == 1.0
+    # a whole-increment controller has nothing to try
+    assert StepController(0.5 ** 10).new_target() == StepController(0.5 ** 10)
+
+
 class Hard:
     """w = 10 load^2, which Newton finds from a predictor within ``reach`` of it, and
     between loads 0.3 and 0.5 only from within ``hard``: the secant predictor of a
@@ -189,8 +201,9 @@ def test_the_driver_lands_on_every_target_and_returns_to_whole_steps():
         assert c.state.w_bar[0] == pytest.approx(10 * c.state.load_factor ** 2, abs=1e-9)
     cut = [c for c in out if c.cutbacks]
     assert cut and all(0.3 < c.state.load_factor <= 0.5 for c in cut)
-    # past the hard loads the step is whole again: one step per target from 0.7 on
-    assert [x for x in loads if x > 0.6 + 1e-12] == pytest.approx([0.7, 0.8, 0.9, 1.0])
+    # past the hard loads the step is whole again at once: the first target after
+    # them is tried whole (StepController.new_target), one step per target from 0.6 on
+    assert [x for x in loads if x > 0.5 + 1e-12] == pytest.approx([0.6, 0.7, 0.8, 0.9, 1.0])
     assert out[-1].recorded and not any(c.recorded for c in out[:-1])
 
 

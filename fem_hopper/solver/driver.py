@@ -52,7 +52,7 @@ from .steps import StepController, Target, loading_programme, towards
 __all__ = ["Converged", "Position", "Settings", "loading_programme", "run_increments"]
 
 # the layout of Position; a checkpoint of another layout is refused
-CHECKPOINT_FORMAT = 1
+CHECKPOINT_FORMAT = 2
 
 
 @dataclass(frozen=True)
@@ -219,6 +219,11 @@ def _advance(model, pos, step, result, landed, frac) -> Position:
         pos, w=result.w, state=model.commit(result.trial, step.u1), prev_state=pos.state,
         load=step.load, u1=step.u1, increments=pos.increments + 1,
         target=pos.target + landed, start=(step.load, step.u1) if landed else pos.start,
-        done=0.0 if landed else frac, steps=pos.steps.accepted(result.iterations),
+        done=0.0 if landed else frac, steps=_next_steps(pos.steps, result, landed),
         cuts=0 if landed else pos.cuts,
         last=Secant(result.w - pos.w, step.load - pos.load, step.u1 - pos.u1))
+
+
+def _next_steps(steps, result, landed) -> StepController:
+    grown = steps.accepted(result.iterations)
+    return grown.new_target() if landed else grown

@@ -8,9 +8,14 @@ since the outputs compare runs state by state at the planned loads.
 increment, as adaptive time steppers do (MOOSE's ``IterationAdaptiveDT``): a
 failed step is cut in half, down to ``2**-max_cutbacks``; a step that converged
 in at most ``GROW_ITERATIONS`` Newton iterations lets the next one double, up to
-the whole increment, unless it was the step cut after a failure. The size carries over from one target to the next, so a run
-that needed cut-backs returns to its whole increments after a few easy steps
-instead of failing a whole increment again at every target.
+the whole increment, unless it was the step cut after a failure. At a new
+target a cut controller tries the whole increment once (:meth:`new_target`) and,
+if that fails, goes on from the size it had reached: the size that a failure
+leaves is a poor guide to the next target, since on the non-associated material
+short steps can stall where a whole one passes (points of the return map
+flipping between regions while a step barely moves them), so a run that needed
+cut-backs costs at most one failed whole increment a target to return to whole
+increments.
 
 Example
 -------
@@ -24,6 +29,9 @@ Example
 1.0
 >>> c.cut().cut() is None              # below 2^-3 of an increment
 True
+>>> p = c.new_target()                 # a new target: the whole increment first,
+>>> p.fraction(0.0), p.cut().fraction(0.0)   # then the size reached before it
+(1.0, 0.25)
 """
 
 from __future__ import annotations
@@ -72,7 +80,9 @@ class StepController:
     the fractions add up to exactly 1 at every target).
 
     ``size`` is the current step, ``smallest`` the smallest a cut may reach;
-    ``cut_since`` says a cut came after the last accepted step. Immutable:
+    ``cut_since`` says a cut came after the last accepted step; ``reached`` is
+    the size to go back to when the whole increment tried at a new target fails
+    (None when no such try is under way). Immutable:
     :meth:`cut` and :meth:`accepted` return the controller after the event, so
     that a checkpoint holds it as it is.
     """
@@ -80,6 +90,7 @@ class StepController:
     smallest: float
     size: float = 1.0
     cut_since: bool = False
+    reached: float | None = None
 
     @classmethod
     def for_cutbacks(cls, max_cutbacks: int) -> StepController:
@@ -92,7 +103,10 @@ class StepController:
 
     def cut(self) -> StepController | None:
         """The controller after a failure: the step halved, or None when that would
-        go below the smallest (the recoveries' turn, at the smallest step)."""
+        go below the smallest (the recoveries' turn, at the smallest step). After
+        the whole increment tried at a new target, the size reached before it."""
+        if self.reached is not None:
+            return replace(self, size=self.reached, reached=None)
         if self.size / 2 < self.smallest:
             return None
         return replace(self, size=self.size / 2, cut_since=True)
@@ -103,7 +117,14 @@ class StepController:
         (as MOOSE's IterationAdaptiveDT does after a cut-back: the size that just
         failed is not tried again at once)."""
         if self.cut_since:
-            return replace(self, cut_since=False)
+            return replace(self, cut_since=False, reached=None)
         if iterations <= GROW_ITERATIONS:
-            return replace(self, size=min(1.0, 2 * self.size))
-        return self
+            return replace(self, size=min(1.0, 2 * self.size), reached=None)
+        return replace(self, reached=None)
+
+    def new_target(self) -> StepController:
+        """The controller on landing at a target: the whole increment tried first
+        when the size is cut, the size reached kept for its failure."""
+        if self.size == 1.0:
+            return self
+        return replace(self, size=1.0, reached=self.size, cut_since=False)
