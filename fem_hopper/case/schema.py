@@ -18,6 +18,7 @@ from ..errors import CaseError
 
 REQUIRED = object()
 MODEL_KINDS = ("theory", "1d", "2d")
+SHAPES = {"wedge": 1, "cone": 2}   # shape -> S, the exponent of the slice's area z^S
 LINEAR_SOLVERS = ("auto", "superlu", "pardiso")   # 2D; see fem_hopper.wedge.linear
 
 
@@ -52,8 +53,11 @@ def _at_least(n):
 # table -> key -> (type name, default, (predicate, message) or None, doc)
 SCHEMA = {
     "hopper": {
+        "shape": ("string", "wedge", None,
+                  ("wedge (plane strain) | cone (axisymmetric; the slice theory and the "
+                   "1D model)")),
         "theta_w": ("number", REQUIRED, _open(0, 90),
-                    "wall inclination from the vertical axis [deg]"),
+                    "wall inclination from the vertical axis [deg] (the cone's half-angle)"),
         "wall_friction": ("number", REQUIRED, _halfopen(0, 90),
                           "wall friction angle mu [deg]"),
         "z1": ("number", REQUIRED, _positive(), "apex-to-outlet distance [m]"),

@@ -32,6 +32,7 @@ from ..errors import CaseError
 from .schema import (
     LINEAR_SOLVERS,
     MODEL_KINDS,
+    SHAPES,
     SCHEMA,
     TOP_LEVEL,
     fail,
@@ -62,6 +63,7 @@ class Case:
     c: float
     gamma: float
     surcharge: float = 0.0
+    shape: str = "wedge"
     filling_steps: int = 5
     u1_bar_max: float = DEFAULT_U1_BAR_MAX
     discharge_steps: int = 200
@@ -96,6 +98,11 @@ class Case:
     def N(self):
         """Normalised height z2/z1."""
         return self.z2 / self.z1
+
+    @property
+    def S(self):
+        """The exponent of the slice's area, z^S: 1 for the wedge, 2 for the cone."""
+        return SHAPES[self.shape]
 
     @property
     def tan_mu(self):
@@ -172,7 +179,8 @@ class Case:
         if self.nu * (1 + self.k) < 1:
             reasons.append(
                 f"k = {self.k:.6g} < (1 - nu)/nu = {(1 - self.nu) / self.nu:.6g}: the outlet"
-                " is active after filling and sigma_y leaves the intermediate position")
+                " is active after filling" + (" and sigma_y leaves the intermediate position"
+                                              if self.shape == "wedge" else ""))
         return (not reasons), "; ".join(reasons)
 
     def derived(self) -> dict:
@@ -183,6 +191,8 @@ class Case:
         """
         ok, reason = self.theory_validity()
         return {
+            "shape": self.shape,
+            "S": self.S,
             "alpha1": self.alpha1,
             "k": self.k,
             "wall_factor": self.wall_factor,
@@ -239,7 +249,7 @@ def case_from_dict(data: dict, source: str = "<dict>", base_dir=None) -> Case:
     return Case(
         title=top["title"], theta_w=float(h["theta_w"]),
         wall_friction=float(h["wall_friction"]), z1=float(h["z1"]), z2=float(h["z2"]),
-        surcharge=float(h["surcharge"]),
+        surcharge=float(h["surcharge"]), shape=h["shape"],
         E=float(m["E"]), nu=float(m["nu"]), phi=float(m["phi"]), psi=float(m["psi"]),
         c=float(m["c"]), gamma=float(m["gamma"]),
         filling_steps=t["filling"]["steps"], u1_bar_max=float(u1_bar_max),
@@ -257,6 +267,14 @@ def case_from_dict(data: dict, source: str = "<dict>", base_dir=None) -> Case:
 
 
 def _cross_checks(source, h, m, d, mo, base_dir):
+    if h["shape"] not in SHAPES:
+        fail(source, f"[hopper] shape = {h['shape']!r} is not one of {', '.join(SHAPES)}")
+    if h["shape"] == "cone" and mo["kind"] == "2d":
+        fail(source, "[hopper] shape = 'cone' needs [model] kind = theory or 1d (the "
+                      "axisymmetric 2D model is not built yet), got kind = '2d'")
+    if h["shape"] == "cone" and mo["deformation_theory"]:
+        fail(source, "[model] deformation_theory = true needs [hopper] shape = 'wedge' (the "
+                      "paper's deformation theory is plane strain), got shape = 'cone'")
     if h["z2"] <= h["z1"]:
         fail(source, f"[hopper] z2 = {h['z2']!r} is not > z1 = {h['z1']!r}")
     if m["psi"] > m["phi"]:

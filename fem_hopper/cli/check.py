@@ -26,6 +26,7 @@ def main(args):
         case = with_overrides(case, mesh=str(Path(args.mesh).resolve()))
     d = derived(case)
     print(f"case: {args.case}  ({case.title})")
+    print(f"  {'shape':40s} {case.shape} (the slice's area grows as z^{case.S})")
     rows = [("alpha1", d["alpha1"]), ("k = (1+sin phi)/(1-sin phi)", d["k"]),
             ("wall factor 1/(1 - tan mu tan theta_w)", d["wall_factor"]), ("N = z2/z1", d["N"]),
             ("stress scale gamma*z1 [Pa]", d["stress_scale"]),
@@ -71,16 +72,22 @@ def _print_references(d):
               "see the flow pattern)")
     else:
         print("  slice theory assumptions hold: yes")
+    shape = rsf["geometry"]
     if rsf["exists"]:
-        print(f"  radial stress field (wedge): sigma_n/(gamma z) = "
+        print(f"  radial stress field ({shape}): sigma_n/(gamma z) = "
               f"{rsf['sigma_n_over_gamma_z']:.6g} along the wall, S_n = {rsf['S_n']:.6g}, "
               f"omega = {rsf['omega']:.4g} deg, axis sigma_z/(gamma z) = "
               f"{rsf['axis_sigma_z']:.6g}")
     else:
-        print("  radial stress field (wedge): none (wall_friction >= phi: no passive wall "
-              "root)")
-    print(f"  flow pattern: {'mass flow' if fp['mass_flow'] else 'FUNNEL FLOW'} "
-          f"(plane flow needs wall_friction < {fp['limit_wall_friction']:.4g} deg)")
+        print(f"  radial stress field ({shape}): none (no passive wall root at this "
+              "wall_friction, phi and theta_w)")
+    flow = "mass flow" if fp["mass_flow"] else "FUNNEL FLOW"
+    if shape == "cone":
+        print(f"  flow pattern: {flow} (Jenike: theta_w < {fp['limit_theta_w']:.4g} deg, "
+              f"or wall_friction < {fp['limit_wall_friction']:.4g} deg at this theta_w)")
+    else:
+        print(f"  flow pattern: {flow} "
+              f"(plane flow needs wall_friction < {fp['limit_wall_friction']:.4g} deg)")
 
 
 def _will_run(case, read_mesh=False):

@@ -1,13 +1,16 @@
 """1D finite-element slice model in z (scikit-fem), normalised units.
 
 Unknown: the downward displacement w(z_bar) on [1, N]. Strains, compression
-positive: eps_z = dw/dz, eps_x = w/z, eps_y = 0 (plane strain); sigma_x,
-sigma_y, sigma_z are principal. Slice equilibrium with the wall reaction folded
-into alpha1 gives the (non-symmetric) weak form
+positive: eps_z = dw/dz, eps_x = w/z, and the third principal strain eps_y = 0
+in the plane wedge (plane strain) or the hoop strain eps_y = w/z in the cone
+(the material slides along the wall, so eps_r = eps_theta); sigma_x, sigma_y,
+sigma_z are principal. Slice equilibrium with the wall reaction folded into
+alpha1 gives the (non-symmetric) weak form
 
-    integral (sigma_z dv/dz + alpha1 sigma_x v/z) z dz = load * integral v z dz,
+    integral (sigma_z dv/dz + S alpha1 sigma_x v/z) z^S dz = load * integral v z^S dz,
 
-with sigma_z(N) = 0 natural and w(1) = u1 essential (0 while filling).
+S = 1 (wedge) or 2 (cone, sigma_x the radial stress), with sigma_z(N) = 0
+natural and w(1) = u1 essential (0 while filling).
 
 Example
 -------
@@ -64,23 +67,25 @@ def graded_nodes(N, elements, grading):
     return 1.0 + (N - 1.0) * t
 
 
-def slice_forms(alpha1):
-    """The residual and tangent forms of the slice equilibrium for one alpha1."""
+def slice_forms(alpha1, S=1):
+    """The residual and tangent forms of the slice equilibrium for one alpha1 and
+    shape exponent S (``Dzx``, ``Dxx``: the stresses' derivatives by eps_x with
+    the hoop strain, which moves with it in the cone, included)."""
 
     @LinearForm
     def internal_force(v, w):
-        return (w.sz * v.grad[0] + alpha1 * w.sx * v / w.x[0]) * w.x[0]
+        return (w.sz * v.grad[0] + S * alpha1 * w.sx * v / w.x[0]) * w.x[0] ** S
 
     @LinearForm
     def weight(v, w):
-        return v * w.x[0]
+        return v * w.x[0] ** S
 
     @BilinearForm
     def tangent(du, v, w):
         ez, ex = du.grad[0], du / w.x[0]
         dsz = w.Dzz * ez + w.Dzx * ex
         dsx = w.Dxz * ez + w.Dxx * ex
-        return (dsz * v.grad[0] + alpha1 * dsx * v / w.x[0]) * w.x[0]
+        return (dsz * v.grad[0] + S * alpha1 * dsx * v / w.x[0]) * w.x[0] ** S
 
     return internal_force, weight, tangent
 
@@ -104,12 +109,16 @@ class SliceFE:
         self.case = case
         self.N = case.N
         self.alpha1 = case.alpha1 if alpha1 is None else alpha1
+        self.S = case.S
+        # principal strains (x, y, z) from (eps_z, eps_x): eps_y = 0 in the wedge,
+        # the hoop strain eps_x in the cone
+        self._P = np.array([[0.0, 1.0], [0.0, self.S - 1.0], [1.0, 0.0]])
         mesh = MeshLine(graded_nodes(self.N, case.elements, case.grading))
         element = ElementLineP2() if case.order == 2 else ElementLineP1()
         self.intorder = case.intorder or DEFAULT_INTORDER[case.order]
         self.basis = Basis(mesh, element, quadrature=gauss_line(self.intorder))
         self.zq = np.asarray(self.basis.global_coordinates())[0]       # (nel, nqp)
-        self.internal_force, weight, self.tangent_form = slice_forms(self.alpha1)
+        self.internal_force, weight, self.tangent_form = slice_forms(self.alpha1, self.S)
         # skfem dof i sits at position rank[i] along z
         self.rank = np.argsort(np.argsort(self.basis.doflocs[0], kind="stable"))
         self.weight = np.empty(self.basis.N)
@@ -133,9 +142,9 @@ class SliceFE:
         dphi = np.stack([np.asarray(f[0].grad[0]) for f in b.basis], axis=-1)
         z = self.zq[..., None]
         self.B = np.stack([dphi, phi / z], axis=2)                            # (e, q, 2, i)
-        # test functions carry alpha1 on the x row and the measure z dx
-        zdx = (self.zq * b.dx)[..., None, None]
-        self.Bt = self.B * np.array([1.0, self.alpha1])[:, None] * zdx
+        # test functions carry S alpha1 on the x row and the measure z^S dx
+        zdx = (self.zq ** self.S * b.dx)[..., None, None]
+        self.Bt = self.B * np.array([1.0, self.S * self.alpha1])[:, None] * zdx
         self._BtT = self.Bt.reshape(len(self.zq), -1, self.Bt.shape[-1]).transpose(0, 2, 1)
         self.dofs = self.rank[b.element_dofs.T]                               # (e, i)
         n, u = b.N, self.band
@@ -169,9 +178,7 @@ class SliceFE:
         """Principal strains (x, y, z) at the quadrature points, and w there."""
         wl = w[self.dofs]
         ezx = np.einsum("eqai,ei->eqa", self.B, wl)
-        eps = np.zeros(self.zq.shape + (3,))
-        eps[..., self.Z] = ezx[..., 0]
-        eps[..., self.X] = ezx[..., 1]
+        eps = ezx @ self._P.T
         return eps.reshape(-1, 3), ezx[..., 1] * self.zq
 
     def evaluate(self, w, state, load) -> Evaluation:
@@ -181,7 +188,7 @@ class SliceFE:
         shape = self.zq.shape
         idx = [self.Z, self.X]
         s2 = sig[:, idx].reshape(shape + (2,))
-        D2 = D[:, idx][:, :, idx].reshape(shape + (2, 2))
+        D2 = (D[:, idx] @ self._P).reshape(shape + (2, 2))
         n = self.ndofs
         R = np.bincount(self.dofs.ravel(), np.einsum("eqai,eqa->ei", self.Bt, s2).ravel(),
                         minlength=n) - load * self.weight
@@ -210,11 +217,12 @@ class SliceFE:
         sig, D, _ = self.update(eps, state, self.material)
         shape = self.zq.shape
         X, Z = self.X, self.Z
+        D2 = D[:, [Z, X]] @ self._P
         R = self.internal_force.assemble(self.basis, sz=sig[:, Z].reshape(shape),
                                          sx=sig[:, X].reshape(shape))
         K = self.tangent_form.assemble(
-            self.basis, Dzz=D[:, Z, Z].reshape(shape), Dzx=D[:, Z, X].reshape(shape),
-            Dxz=D[:, X, Z].reshape(shape), Dxx=D[:, X, X].reshape(shape))
+            self.basis, Dzz=D2[:, 0, 0].reshape(shape), Dzx=D2[:, 0, 1].reshape(shape),
+            Dxz=D2[:, 1, 0].reshape(shape), Dxx=D2[:, 1, 1].reshape(shape))
         return R[p] - load * self.weight, K[p][:, p]
 
     def make_state(self, w, trial, inc: Increment) -> State:

@@ -29,7 +29,7 @@ from .radial import radial_summary
 def en_loads_of(case: Case) -> dict:
     """EN 1991-4 coefficients as a dict, or {"error": why} where they do not exist."""
     try:
-        return en_loads(case.theta_w, case.wall_friction, case.phi).as_dict()
+        return en_loads(case.theta_w, case.wall_friction, case.phi, S=case.S).as_dict()
     except ValueError as exc:
         return {"error": str(exc)}
 
@@ -39,19 +39,26 @@ def derived(case: Case) -> dict:
 
     Besides the case's own: ``en1991_4``, ``radial_stress_field`` (the exact
     passive field of converging flow, :mod:`fem_hopper.theory.radial`) and
-    ``flow_pattern`` (mass or funnel flow by its kinematics).
+    ``flow_pattern`` (mass or funnel flow by its kinematics), each of the case's
+    shape (a wedge's or a cone's).
     """
     th, mu, phi = case.theta_w, case.wall_friction, case.phi
     return {**case.derived(), "en1991_4": en_loads_of(case),
-            "radial_stress_field": radial_summary(th, mu, phi),
-            "flow_pattern": flow_pattern(th, mu, phi)}
+            "radial_stress_field": radial_summary(th, mu, phi, case.shape),
+            "flow_pattern": flow_pattern(th, mu, phi, case.shape)}
 
 
 def flow_warning(case: Case) -> str:
     """A one-line warning when the case is outside mass flow, else ""."""
-    fp = flow_pattern(case.theta_w, case.wall_friction, case.phi)
+    fp = flow_pattern(case.theta_w, case.wall_friction, case.phi, case.shape)
     if fp["mass_flow"]:
         return ""
+    if case.shape == "cone":
+        return (f"theta_w = {case.theta_w:g} deg is not below Jenike's limiting cone "
+                f"half-angle {fp['limit_theta_w']:.4g} deg (wall_friction {case.wall_friction:g}"
+                f" deg, phi {case.phi:g} deg): outside mass flow by the cone's radial stress "
+                "field (funnel flow); the slice theory assumes the material slides along the "
+                "whole wall")
     return (f"wall_friction = {case.wall_friction:g} deg is not below "
             f"{fp['limit_wall_friction']:.4g} deg (tan(mu) = sin(phi), phi = {case.phi:g} deg): "
             "outside mass flow by the radial stress field's kinematics, the material at the "

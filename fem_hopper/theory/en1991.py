@@ -1,4 +1,4 @@
-"""EN 1991-4 (section 6) hopper pressures for a plane wedge hopper.
+"""EN 1991-4 (section 6) hopper pressures for a plane wedge or a conical hopper.
 
 The design code's hopper load model, beside the slice theory and the FE:
 
@@ -50,7 +50,8 @@ S_WEDGE = 1.0
 
 @dataclass(frozen=True)
 class HopperLoads:
-    """The EN 1991-4 coefficients of one wedge hopper (angles in degrees)."""
+    """The EN 1991-4 coefficients of one hopper (angles in degrees; S = 1 wedge,
+    2 cone: the exponent's factor, eq. 6.2)."""
 
     beta: float
     mu_h: float
@@ -60,14 +61,15 @@ class HopperLoads:
     mu_heff: float
     F_filling: float
     F_discharge: float
+    S: float = S_WEDGE
 
     @property
     def n_filling(self):
-        return exponent_n(self.F_filling, self.mu_heff, self.beta)
+        return exponent_n(self.F_filling, self.mu_heff, self.beta, self.S)
 
     @property
     def n_discharge(self):
-        return exponent_n(self.F_discharge, self.mu_heff, self.beta)
+        return exponent_n(self.F_discharge, self.mu_heff, self.beta, self.S)
 
     def as_dict(self):
         return {"steep": self.steep, "K": self.K, "mu_heff": self.mu_heff,
@@ -123,17 +125,19 @@ def vertical_stress(x, h_h, gamma, n, p_vft=0.0):
 
 
 def en_loads(beta: float, wall_friction: float, phi: float,
-             K: float | None = None) -> HopperLoads:
-    """The EN 1991-4 coefficients for a wedge of half-angle beta (all in degrees)."""
+             K: float | None = None, S: float = S_WEDGE) -> HopperLoads:
+    """The EN 1991-4 coefficients for a hopper of half-angle beta (all in degrees):
+    a wedge (S = 1) or a cone (S = 2); the factors F are the same for both, the
+    exponent n is S times the wedge's."""
     mu_h = math.tan(math.radians(wall_friction))
     K = lateral_ratio(phi) if K is None else K
     steep = is_steep(beta, mu_h, K)
     if steep:
         return HopperLoads(beta, mu_h, phi, K, True, mu_h, filling_factor(beta, mu_h),
-                           discharge_factor(beta, mu_h, phi))
+                           discharge_factor(beta, mu_h, phi), S)
     mu_eff = (1 - K) / (2 * math.tan(math.radians(beta)))
     F = filling_factor(beta, mu_eff)
-    return HopperLoads(beta, mu_h, phi, K, False, mu_eff, F, F)
+    return HopperLoads(beta, mu_h, phi, K, False, mu_eff, F, F, S)
 
 
 def en_profiles(case, z_bar):
@@ -141,11 +145,11 @@ def en_profiles(case, z_bar):
 
     h_h = z2 (N in z_bar units), gamma = 1, p_vft = surcharge/(gamma z1).
     """
-    loads = en_loads(case.theta_w, case.wall_friction, case.phi)
+    loads = en_loads(case.theta_w, case.wall_friction, case.phi, S=case.S)
     q = case.surcharge / case.stress_scale
     out = {}
     for name, F in (("filling", loads.F_filling), ("discharge", loads.F_discharge)):
-        n = exponent_n(F, loads.mu_heff, loads.beta)
+        n = exponent_n(F, loads.mu_heff, loads.beta, loads.S)
         pv = vertical_stress(z_bar, case.N, 1.0, n, q)
         out[name] = {"p_v": pv, "p_n": F * pv, "p_t": loads.mu_heff * F * pv}
     return loads, out

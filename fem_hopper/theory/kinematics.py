@@ -1,9 +1,15 @@
-"""Mass or funnel flow from the radial stress field's kinematics (plane wedge).
+"""Mass or funnel flow from the radial stress field (plane wedge or cone).
 
-Jenike's kinematic criterion: the velocity of coaxial isochoric flow on the radial
-stress field (:mod:`fem_hopper.theory.radial`) must point inwards across the whole
-section; it does while the major principal stress is within 45 deg of e_theta
-everywhere, i.e. tan(mu) < sin(phi) in plane flow, whatever theta_w.
+Wedge, Jenike's kinematic criterion: the velocity of coaxial isochoric flow on the
+radial stress field (:mod:`fem_hopper.theory.radial`) must point inwards across
+the whole section; it does while the major principal stress is within 45 deg of
+e_theta everywhere, i.e. tan(mu) < sin(phi) in plane flow, whatever theta_w.
+
+Cone, Jenike's limiting half-angle: the cone's radial field exists with a
+positive axis stress only below theta_c = 90 - acos((1 - sin phi)/(2 sin phi))/2
+- omega (:func:`fem_hopper.theory.radial.closed_form_cone_limit`, which the
+field's own ODE meets as its axis stress falls to zero), so mass flow needs
+theta_w < theta_c.
 
 Example
 -------
@@ -11,6 +17,9 @@ Example
 >>> fp = flow_pattern(30.0, 20.0, 40.0)       # tan 20 = 0.36 < sin 40 = 0.64
 >>> fp["mass_flow"], round(fp["limit_wall_friction"], 2)
 (True, 32.73)
+>>> cone = flow_pattern(30.0, 20.0, 40.0, "cone")   # theta_c = 27.0 deg
+>>> cone["mass_flow"], round(cone["limit_theta_w"], 2), round(cone["limit_wall_friction"], 2)
+(False, 26.99, 17.78)
 """
 
 from __future__ import annotations
@@ -19,7 +28,9 @@ import math
 
 import numpy as np
 
-from .radial import RadialField, radial_field
+from scipy.optimize import brentq
+
+from .radial import RadialField, closed_form_cone_limit, radial_field, wall_angle
 
 KINEMATIC_LIMIT_DEG = 45.0   # sigma_1 at 45 deg from e_theta: the radial velocity vanishes
 
@@ -53,8 +64,10 @@ def mass_flow(field: RadialField) -> bool:
     return bool(field.exists and np.degrees(field.chi.max()) < KINEMATIC_LIMIT_DEG)
 
 
-def flow_pattern(theta_w: float, wall_friction: float, phi: float) -> dict:
-    """Mass or funnel flow of a plane wedge hopper (Jenike's kinematic criterion).
+def flow_pattern(theta_w: float, wall_friction: float, phi: float,
+                 shape: str = "wedge") -> dict:
+    """Mass or funnel flow of a plane wedge hopper (Jenike's kinematic criterion),
+    or of a cone (:func:`cone_flow_pattern`) when ``shape`` is "cone".
 
     In plane flow the radial stress field exists for every theta_w < 90 deg, so
     existence bounds nothing; the bound is kinematic: the field's radial velocity
@@ -66,6 +79,8 @@ def flow_pattern(theta_w: float, wall_friction: float, phi: float) -> dict:
     it is lost at this phi), ``max_chi`` [deg] and ``wall_velocity`` (f at the
     wall over f on the axis; 0 where the velocity vanishes before the wall).
     """
+    if shape == "cone":
+        return cone_flow_pattern(theta_w, wall_friction, phi)
     limit = math.degrees(math.atan(math.sin(math.radians(phi))))
     out = {"criterion": "plane flow, kinematic: radial velocity inwards across the section "
                         "(tan(mu) < sin(phi))",
@@ -75,3 +90,33 @@ def flow_pattern(theta_w: float, wall_friction: float, phi: float) -> dict:
         return dict(out, mass_flow=False, max_chi=math.nan, wall_velocity=0.0)
     return dict(out, mass_flow=mass_flow(field), max_chi=float(np.degrees(field.chi.max())),
                 wall_velocity=float(velocity_factor(field)[-1]))
+
+
+def cone_flow_pattern(theta_w: float, wall_friction: float, phi: float) -> dict:
+    """Mass or funnel flow of a cone: theta_w below Jenike's limiting half-angle.
+
+    The keys of :func:`flow_pattern`, and ``limit_theta_w`` [deg], theta_c at this
+    mu and phi; ``limit_wall_friction`` is the mu at which theta_c falls to theta_w
+    (0 where even a smooth wall is past it); ``max_chi`` [deg] is that of the
+    cone's field; ``wall_velocity`` is nan (the wedge's velocity integral does not
+    carry over to the cone's field).
+    """
+    A = math.sin(math.radians(phi))
+    fan = 90.0 - 0.5 * math.degrees(math.acos(min(1.0, (1 - A) / (2 * A))))
+    limit = closed_form_cone_limit(wall_friction, phi)
+
+    def gap(mu):
+        return fan - math.degrees(wall_angle(mu, phi)) - theta_w
+
+    if gap(0.0) <= 0:
+        mu_limit = 0.0
+    else:
+        mu_limit = brentq(gap, 0.0, phi * (1 - 1e-12), xtol=1e-12) if gap(phi * (1 - 1e-12)) < 0 \
+            else phi
+    field = radial_field(theta_w, wall_friction, phi, "cone")
+    max_chi = float(np.degrees(field.chi.max())) if field.exists else math.nan
+    return {"criterion": "cone, Jenike's limiting half-angle: theta_w < theta_c = 90 - "
+                         "acos((1 - sin phi)/(2 sin phi))/2 - omega",
+            "limit_wall_friction": mu_limit, "limit_theta_w": limit,
+            "mass_flow": bool(theta_w < limit), "max_chi": max_chi,
+            "wall_velocity": math.nan}

@@ -1,23 +1,24 @@
 """Plastic zones of the slice model (docs/theory.md, Plastic zones).
 
 In a plastic zone sigma_x = kappa sigma_z (kappa = k passive, 1/k active) and the
-equilibrium ODE z sigma_z' + (1 - alpha1 kappa) sigma_z = -z is solved through an
-anchor point (z0, s0):
+equilibrium ODE z sigma_z' + S (1 - alpha1 kappa) sigma_z = -z (S = 1 wedge, 2
+cone) is solved through an anchor point (z0, s0):
 
-    sigma_z(z) = s0 (z/z0)^(m+1) - z expm1(m ln(z/z0))/m,     m = alpha1 kappa - 2,
+    sigma_z(z) = s0 (z/z0)^(m+1) - z expm1(m ln(z/z0))/m,     m = S alpha1 kappa - (S + 1),
 
 which is the closed form C z^(m+1) + z/m written so that m -> 0 gives the
 logarithmic case z (C - ln z) without cancellation.
 
 The displacement follows from compatibility with the plastic strain ratio of a
-Mohr-Coulomb potential with dilatancy psi (fixed principal axes, no unloading):
-eps_z^p = -M eps_x^p in a passive zone, M = (1 + sin psi)/(1 - sin psi), and
-eps_x^p = -M eps_z^p in an active zone. That gives the linear ODE
+Mohr-Coulomb potential with dilatancy psi (fixed principal axes, no unloading),
+M = (1 + sin psi)/(1 - sin psi): in a passive zone eps_z^p = -S M eps_x^p, in
+an active one eps_x^p = -(M/S) eps_z^p (in the cone both the radial and the hoop
+planes of the pyramid's edge flow, equally). That gives the linear ODE
 
-    u' + (M/z) u = eps_z^e + M eps_x^e   (passive),
+    u' + (a/z) u = eps_z^e + a eps_x^e,     a = S M (passive), S/M (active),
 
-so z^M u(z) = z0^M u(z0) + c_M * integral_{z0}^{z} s^M sigma_z(s) ds. For psi = 0,
-M = 1 and this is the volumetric identity (z u)' = z eps_v^e.
+so z^a u(z) = z0^a u(z0) + c_M * integral_{z0}^{z} s^a sigma_z(s) ds. For psi = 0
+this is the volumetric identity (z^S u)' = z^S eps_v^e.
 
 Example
 -------
@@ -25,6 +26,8 @@ Example
 >>> zone = PlasticZone(alpha1=3.0, kappa=3.0, z0=15.0, s0=0.0, nu=1/3, M=1.0)
 >>> round(float(zone.sigma_z(1.0)), 6)   # (1/7)(1 - 15^-7)
 0.142857
+>>> PlasticZone(alpha1=3.0, kappa=3.0, z0=15.0, s0=0.0, nu=1/3, S=2).m   # 2 alpha1 k - 3
+15.0
 """
 
 from __future__ import annotations
@@ -32,6 +35,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
+from .elastic import WEDGE, compliance, third_stress
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(64)
 
@@ -46,10 +51,11 @@ class PlasticZone:
     s0: float
     nu: float
     M: float = 1.0
+    S: int = WEDGE
 
     @property
     def m(self):
-        return self.alpha1 * self.kappa - 2
+        return self.S * self.alpha1 * self.kappa - (self.S + 1)
 
     @property
     def passive(self):
@@ -66,12 +72,14 @@ class PlasticZone:
         return self.kappa * self.sigma_z(z)
 
     def sigma_y(self, z):
-        # eps_y^p = 0 while sigma_y is intermediate, so plane-strain elasticity holds
-        return self.nu * (1 + self.kappa) * self.sigma_z(z)
+        # the wedge: eps_y^p = 0 while sigma_y is intermediate, so plane-strain
+        # elasticity holds; the cone: the hoop stress, equal to sigma_x
+        sz = self.sigma_z(z)
+        return third_stress(self.nu, self.S, sz, self.kappa * sz)
 
     def dsigma_z(self, z):
         z = np.asarray(z, dtype=float)
-        return ((self.alpha1 * self.kappa - 1) * self.sigma_z(z) - z) / z
+        return ((self.m + 1) * self.sigma_z(z) - z) / z
 
     def stationary_z(self):
         """z where sigma_z' = 0, i.e. (m + 1) sigma_z = z, or nan if there is none.
@@ -88,14 +96,14 @@ class PlasticZone:
     @property
     def flow_ratio(self):
         """Exponent a of the displacement ODE (z^a u)' = z^a c_M sigma_z."""
-        return self.M if self.passive else 1.0 / self.M
+        return self.S * self.M if self.passive else self.S / self.M
 
     @property
     def c_M(self):
         """(eps_z^e + a eps_x^e)/sigma_z for the zone's fixed stress ratio."""
-        nu, a, kap = self.nu, self.flow_ratio, self.kappa
-        d = nu / (1 - nu)
-        return (1 - nu ** 2) * ((1 - a * d) + kap * (a - d))
+        Azz, Azx, Axz, Axx = compliance(self.nu, self.S)
+        a, kap = self.flow_ratio, self.kappa
+        return (Azz + Azx * kap) + a * (Axz + Axx * kap)
 
     def moment(self, za, zb, a):
         """integral_{za}^{zb} s^a sigma_z(s) ds (closed form, quadrature near m = 0)."""
@@ -122,6 +130,6 @@ class PlasticZone:
         return (z_start ** a * u_start + self.c_M * self.moment(z_start, z, a)) / z ** a
 
 
-def top_passive_zone(alpha1, k, N, nu, M=1.0):
+def top_passive_zone(alpha1, k, N, nu, M=1.0, S=WEDGE):
     """The passive zone reaching the free surface: sigma_z(N) = 0."""
-    return PlasticZone(alpha1=alpha1, kappa=k, z0=N, s0=0.0, nu=nu, M=M)
+    return PlasticZone(alpha1=alpha1, kappa=k, z0=N, s0=0.0, nu=nu, M=M, S=S)

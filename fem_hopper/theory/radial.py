@@ -348,12 +348,16 @@ def cone_limit(wall_friction: float, phi: float, s0: float = 1e-9,
     return math.degrees(float(sol.t_events[0][0]))
 
 
-def radial_summary(theta_w: float, wall_friction: float, phi: float) -> dict:
-    """derived.radial_stress_field: the wedge's values, and the cone's beside them
-    with Jenike's limiting half angle (ODE and printed closed form) when phi > 30."""
+def radial_summary(theta_w: float, wall_friction: float, phi: float,
+                   shape: str = "wedge") -> dict:
+    """derived.radial_stress_field: the values of the hopper's own ``shape`` at the
+    top level, the other geometry's beside them (under its name), the cone's with
+    Jenike's limiting half angle (ODE and printed closed form) when phi > 30."""
     wedge = radial_field(theta_w, wall_friction, phi).as_dict()
     cone = radial_field(theta_w, wall_friction, phi, "cone").as_dict()
     if wall_friction < phi:
         cone["jenike_theta_c"] = cone_limit(wall_friction, phi) if phi > 30 else math.nan
         cone["jenike_theta_c_printed"] = closed_form_cone_limit(wall_friction, phi)
+    if shape == "cone":
+        return dict(cone, geometry="cone", wedge=wedge)
     return dict(wedge, geometry="wedge", cone=cone)

@@ -32,10 +32,12 @@ from scipy.optimize import brentq
 
 from ..errors import TheoryInvalidError
 from .deformation import DeformationZone
-from .elastic import ElasticBasis, elastic_solution, zone_matching
+from .elastic import CONE, WEDGE, ElasticBasis, elastic_solution, zone_matching
 from .plastic import PlasticZone, top_passive_zone
 
 _XTOL = 1e-13
+# what an active outlet after filling breaks besides the zone sequence
+_ACTIVE_OUTLET = {WEDGE: " and sigma_y leaves the intermediate position", CONE: ""}
 # relative width of the band next to eta = xi where the gap quotient is linearised
 NEAR_BAND = 1e-7
 
@@ -89,30 +91,37 @@ class SliceTheory:
     deformation : bool
         Plastic-zone displacements from the paper's deformation theory
         (:mod:`fem_hopper.theory.deformation`, psi = 0 only) instead of the flow
-        rule. The stresses are the same; w, sigma_y and u1(xi) differ.
+        rule. The stresses are the same; w, sigma_y and u1(xi) differ. The
+        plane wedge only.
+    S : int
+        1 for the plane wedge, 2 for the cone (``[hopper] shape``): the slice's
+        area grows as z^S.
     """
 
-    def __init__(self, nu, alpha1, k, N, psi=0.0, plasticity=True, deformation=False):
-        self.nu, self.alpha1, self.k, self.N = nu, alpha1, k, N
+    def __init__(self, nu, alpha1, k, N, psi=0.0, plasticity=True, deformation=False,
+                 S=WEDGE):
+        self.nu, self.alpha1, self.k, self.N, self.S = nu, alpha1, k, N, S
         s = math.sin(math.radians(psi))
         self.M = (1 + s) / (1 - s)
         self.plasticity = plasticity
         if deformation and psi != 0:
             raise TheoryInvalidError(
                 f"deformation theory needs psi = 0 (it has no dilatancy), got psi = {psi:g}")
+        if deformation and S != WEDGE:
+            raise TheoryInvalidError("deformation theory is the plane wedge's (S = 1), "
+                                     f"got S = {S}")
         self.deformation = deformation
-        self.basis = ElasticBasis(nu, alpha1)
-        self.top = top_passive_zone(alpha1, k, N, nu, self.M)
+        self.basis = ElasticBasis(nu, alpha1, S)
+        self.top = top_passive_zone(alpha1, k, N, nu, self.M, S)
         if plasticity and nu * (1 + k) < 1:
             raise TheoryInvalidError(
                 f"slice theory invalid: k = {k:.6g} < (1 - nu)/nu = {(1 - nu) / nu:.6g}, "
-                "the outlet is active after filling and sigma_y leaves the intermediate "
-                "position (use the 1D FE model)")
+                f"the outlet is active after filling{_ACTIVE_OUTLET[S]} (use the 1D FE model)")
 
     @classmethod
     def from_case(cls, case) -> SliceTheory:
         return cls(case.nu, case.alpha1, case.k, case.N, case.psi, case.plasticity,
-                   case.deformation_theory)
+                   case.deformation_theory, case.S)
 
     def _plastic(self, zone, z0, u0, z_end):
         """(part, u) of a plastic zone anchored at w(z0) = u0, wanted up to z_end."""
@@ -191,7 +200,7 @@ class SliceTheory:
     # -- stage 2 ---------------------------------------------------------------
     def _bottom_zone(self, xi, e):
         s = float(e.sigma_z(xi))
-        return PlasticZone(self.alpha1, self.k, xi, s, self.nu, self.M)
+        return PlasticZone(self.alpha1, self.k, xi, s, self.nu, self.M, self.S)
 
     def u1_of_xi(self, xi, eta=None):
         """Outlet displacement when P'' reaches xi (integrating down from xi)."""

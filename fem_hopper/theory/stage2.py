@@ -130,7 +130,8 @@ def sigma_x_profiles(theory, xi, eta, z):
     e = elastic_zones(theory, eta)
     s_xi = e.sigma_z(xi)
     col = (slice(None), None)
-    bottom = PlasticZone(theory.alpha1, theory.k, xi[col], s_xi[col], theory.nu, theory.M)
+    bottom = PlasticZone(theory.alpha1, theory.k, xi[col], s_xi[col], theory.nu, theory.M,
+                         theory.S)
     Z = np.asarray(z, float)[None, :]
     elastic = ElasticZone(theory.basis, e.C1[col], e.C2[col]).sigma_x(Z)
     with np.errstate(over="ignore"):   # the bottom branch is discarded above xi
