@@ -112,6 +112,13 @@ def test_the_readme_figure_is_drawn(tmp_path):
     assert out.stat().st_size > 20000
 
 
+def test_the_cone_figure_is_drawn(tmp_path):
+    out = tmp_path / "cone.png"
+    script(VERIF / "cone_figure.py", "--out", out, cwd=tmp_path)
+    # two panels with six profiles and two peak histories; empty axes make about 20 kB
+    assert out.stat().st_size > 40000
+
+
 def test_the_robustness_figure_is_drawn(tmp_path):
     out = tmp_path / "robustness.png"
     script(VERIF / "robustness_figure.py", "--out", out, cwd=tmp_path)

@@ -12,6 +12,9 @@ and the paper's deformation theory against the flow theory.
 * ``--table deformation``: the outlet displacement u1_bar of the flow theory and of
   the paper's deformation theory at the same xi (N = 15, theta_w = 15 and 30 deg), and
   how much lower the latter is.
+* ``--table cone``: the switch in a cone against the wedge of the same angles, by
+  the slice theory and the 1D FE (a coarser 1D mesh than the seed table's: the
+  FE column shows that the 1D model carries the cone as it does the wedge);
 * ``--table radial``: near the outlet, the radial stress field's wall pressure beside
   the slice theory's fully passive one at the apex (its closed-form limit) and the 2D
   wedge's mean over 1.2 < z_bar < 3 at u1_bar = 15, as the quick verification suite
@@ -21,6 +24,7 @@ and the paper's deformation theory against the flow theory.
     python verification/findings_tables.py --table deformation
     python verification/findings_tables.py --table integration
     python verification/findings_tables.py --table radial
+    python verification/findings_tables.py --table cone
 
 Normalised units (sigma_bar = sigma/(gamma z1), u1_bar = E u1/(gamma z1^2)),
 compression positive.
@@ -179,8 +183,53 @@ def radial_table():
     return "\n".join(out)
 
 
+# (theta_w, mu, phi, nu, N) of the cone-against-wedge table: mass flow in both shapes
+# (tan mu < sin phi, theta_w below Jenike's limiting cone half-angle); the last is
+# examples/cone_sand.toml's hopper
+CONE_VS_WEDGE = ((15.0, 20.0, 35.0, 0.3, 10.0), (30.0, 15.0, 40.0, 0.3, 10.0),
+                 (20.0, 20.0, 35.0, 0.3, 7.0))
+
+
+def hopper_case(theta_w, mu, phi, nu, N, shape, **tables):
+    """A normalised hopper (gamma = E = z1 = 1) of ``shape``, psi = 0."""
+    return case_from_dict({
+        "hopper": {"shape": shape, "theta_w": theta_w, "wall_friction": mu, "z1": 1.0,
+                   "z2": N},
+        "material": {"E": 1.0, "nu": nu, "phi": phi, "psi": 0.0, "c": 0.0, "gamma": 1.0},
+        **tables})
+
+
+def cone_table():
+    out = ["| theta_w / mu / phi, nu, N | shape | eta_bar, filling | u1_bar at the switch "
+           "| u1_bar fully passive (xi_bar) | max sigma_n_bar: filling / passive / peak "
+           "(z_bar) | overpressure local / global | 1D FE peak / theory peak - 1 |",
+           "|---|---|---|---|---|---|---|---|"]
+    for hopper in CONE_VS_WEDGE:
+        for shape in ("wedge", "cone"):
+            case = hopper_case(*hopper, shape)
+            t = theory_key_results(case)
+            fe_case = hopper_case(*hopper, shape, model={"elements": 200},
+                                  discharge={"u1_bar_max": 1.2 * t["u1_bar_fully_passive"],
+                                             "steps": 120})
+            acc = FEKeyResults(fe_case)
+            for state, _, _ in run(fe_case):
+                acc.add(state)
+            fe = key_results(fe_case, acc)
+            name = (f"{hopper[0]:g} / {hopper[1]:g} / {hopper[2]:g}, {hopper[3]:g}, "
+                    f"{hopper[4]:g}")
+            out.append(
+                f"| {name} | {shape} | {t['eta_bar_filling']:.4f} | "
+                f"{t['u1_bar_first_passive']:.4f} | {t['u1_bar_fully_passive']:.4g} "
+                f"({t['xi_bar_fully_passive']:.3f}) | {t['sigma_n_bar_max_filling']:.4f} / "
+                f"{t['sigma_n_bar_max_passive']:.4f} / {t['sigma_n_bar_peak']:.4f} "
+                f"({t['z_bar_at_sigma_n_peak']:.3f}) | {t['overpressure_local']:.3f} / "
+                f"{t['overpressure_global']:.4f} | "
+                f"{fe['sigma_n_bar_peak'] / t['sigma_n_bar_peak'] - 1:.1e} |")
+    return "\n".join(out)
+
+
 TABLES = {"seed": seed_table, "deformation": deformation_table,
-          "integration": integration_table, "radial": radial_table}
+          "integration": integration_table, "radial": radial_table, "cone": cone_table}
 
 
 def main(argv=None):
