@@ -18,7 +18,7 @@ def test_quick_suite_passes_and_writes_its_report(tmp_path):
     assert "rows pass, passed" in r.stderr
     data = json.loads((out / "verification.json").read_text())
     assert data["passed"] and data["quick"]
-    assert [c["check"][0] for c in data["checks"]] == list("12345678")
+    assert [c["check"][0] for c in data["checks"]] == list("123456789")
     rows = [row for c in data["checks"] for row in c["rows"]]
     assert len(rows) == data["total_rows"] > 100
     assert all(row["passed"] for row in rows)
@@ -61,10 +61,11 @@ def test_a_broken_weak_form_fails_the_suite(tmp_path, monkeypatch):
 
     monkeypatch.setattr(SliceFE, "__init__", broken)
     passed, _, failed = run_suite(tmp_path / "v", quick=True,
-                                     checks=("elastic", "plastic"), quiet=True)
+                                     checks=("elastic", "plastic", "cone"), quiet=True)
     assert not passed
     assert any(f.startswith("2 elastic") for f in failed)
     assert any(f.startswith("3 elasto-plastic") for f in failed)
+    assert any(f.startswith("9 conical") for f in failed)
     data = json.loads((tmp_path / "v" / "verification.json").read_text())
     assert data["passed"] is False
     assert "**FAILED**" in (tmp_path / "v" / "report.md").read_text()

@@ -2,7 +2,8 @@
 
 Lives here: ``fem-hopper verify --out DIR [--quick]`` (:mod:`.suite`), one module
 per check (constitutive law, elastic and plastic 1D against the slice theory,
-Newton convergence, dilatancy, the paper's figures, the plane-strain element),
+Newton convergence, dilatancy, the paper's figures, the plane-strain element, the
+radial stress field, the conical hopper),
 the thresholds and row records (:mod:`.rows`) and the report (:mod:`.report`).
 
 May import: everything but :mod:`fem_hopper.cli`.

@@ -3,8 +3,8 @@
 Example
 -------
 >>> from fem_hopper.verify.suite import CHECKS
->>> CHECKS
-('constitutive', 'elastic', 'plastic', 'newton', 'dilatancy', 'paper', 'plane2d', 'radial')
+>>> CHECKS[-2:]
+('radial', 'cone')
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ from pathlib import Path
 from ..output.progress import Bar
 from . import figures
 from .common import PAPER_CASES, QUICK_CASES
+from .cone import check_cone
 from .constitutive import check_constitutive
 from .dilatancy import check_dilatancy
 from .elastic1d import check_elastic
@@ -30,7 +31,7 @@ from .report import write_json, write_report
 from .rows import load_thresholds
 
 CHECKS = ("constitutive", "elastic", "plastic", "newton", "dilatancy", "paper", "plane2d",
-          "radial")
+          "radial", "cone")
 # the cases and thresholds ship inside the package (a wheel has no checkout to walk up to)
 VERIFICATION_DIR = Path(str(resources.files("fem_hopper.verify") / "data"))
 
@@ -82,6 +83,9 @@ def _run_checks(checks, thresholds, cases_dir, cases, quick, out, fig_dir, done,
     if "radial" in checks:
         say("verify: 8 radial stress field")
         done.append(check_radial(thresholds, quick))
+    if "cone" in checks:
+        say("verify: 9 conical hopper")
+        done.append(check_cone(thresholds, quick))
 
 
 def run_suite(out, quick=False, verification_dir=VERIFICATION_DIR, checks=CHECKS,
