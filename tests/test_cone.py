@@ -253,3 +253,19 @@ def test_the_cones_flow_pattern_is_jeniks_limit_from_the_cone_field():
                                                              rel=1e-12)
     funnel = cone_case(30.0, 20.0, 40.0, 0.3, 5.0)
     assert "limiting cone half-angle 26.99 deg" in flow_warning(funnel)
+
+
+def test_a_low_friction_angle_gives_no_cone_limit_and_says_so():
+    # sin phi <= 1/3: the printed criterion's acos has no argument in range; derived
+    # (and so check) must still answer for both shapes
+    from fem_hopper.theory.derived import derived, flow_warning
+    low = dict(theta_w=20.0, mu=10.0, phi=15.0, nu=0.45, N=5.0)
+    cone = cone_case(*low.values())
+    d = derived(cone)
+    assert math.isnan(d["flow_pattern"]["limit_theta_w"]) and not d["flow_pattern"]["mass_flow"]
+    assert "gives no limiting half-angle" in flow_warning(cone)
+    wedge = case_from_dict({"hopper": {"theta_w": 20.0, "wall_friction": 10.0, "z1": 1.0,
+                                       "z2": 5.0},
+                            "material": {"E": 1.0, "nu": 0.45, "phi": 15.0, "psi": 0.0,
+                                         "c": 0.0, "gamma": 1.0}})
+    assert derived(wedge)["flow_pattern"]["mass_flow"]       # tan 10 < sin 15

@@ -20,6 +20,8 @@ Example
 
 from __future__ import annotations
 
+import math
+
 from ..case import Case
 from .en1991 import en_loads
 from .kinematics import flow_pattern
@@ -53,6 +55,11 @@ def flow_warning(case: Case) -> str:
     fp = flow_pattern(case.theta_w, case.wall_friction, case.phi, case.shape)
     if fp["mass_flow"]:
         return ""
+    if case.shape == "cone" and math.isnan(fp["limit_theta_w"]):
+        return (f"phi = {case.phi:g} deg is not above 19.47 deg (sin phi = 1/3): Jenike's "
+                "cone criterion gives no limiting half-angle there, so mass flow is not "
+                "established; the slice theory assumes the material slides along the whole "
+                "wall")
     if case.shape == "cone":
         return (f"theta_w = {case.theta_w:g} deg is not below Jenike's limiting cone "
                 f"half-angle {fp['limit_theta_w']:.4g} deg (wall_friction {case.wall_friction:g}"

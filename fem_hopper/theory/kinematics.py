@@ -99,20 +99,21 @@ def cone_flow_pattern(theta_w: float, wall_friction: float, phi: float) -> dict:
     mu and phi; ``limit_wall_friction`` is the mu at which theta_c falls to theta_w
     (0 where even a smooth wall is past it); ``max_chi`` [deg] is that of the
     cone's field; ``wall_velocity`` is nan (the wedge's velocity integral does not
-    carry over to the cone's field).
+    carry over to the cone's field). Where phi <= 19.47 deg the criterion gives no
+    limit (nan) and the cone is not called mass flow.
     """
-    A = math.sin(math.radians(phi))
-    fan = 90.0 - 0.5 * math.degrees(math.acos(min(1.0, (1 - A) / (2 * A))))
     limit = closed_form_cone_limit(wall_friction, phi)
+    # theta_c = fan - omega(mu): the mu at which it falls to theta_w
+    fan = limit + math.degrees(wall_angle(wall_friction, phi))
 
     def gap(mu):
         return fan - math.degrees(wall_angle(mu, phi)) - theta_w
 
-    if gap(0.0) <= 0:
-        mu_limit = 0.0
+    top = phi * (1 - 1e-12)
+    if math.isnan(limit) or gap(0.0) <= 0:
+        mu_limit = 0.0 if not math.isnan(limit) else math.nan
     else:
-        mu_limit = brentq(gap, 0.0, phi * (1 - 1e-12), xtol=1e-12) if gap(phi * (1 - 1e-12)) < 0 \
-            else phi
+        mu_limit = phi if gap(top) >= 0 else brentq(gap, 0.0, top, xtol=1e-12)
     field = radial_field(theta_w, wall_friction, phi, "cone")
     max_chi = float(np.degrees(field.chi.max())) if field.exists else math.nan
     return {"criterion": "cone, Jenike's limiting half-angle: theta_w < theta_c = 90 - "
