@@ -16,6 +16,9 @@ def main(args):
     """``fem-hopper mesh``: write the case's mesh; the exit status."""
     # the case's own [model] mesh may be the file this makes: it need not exist
     case = load_case(args.case, mesh_file=False)
+    if case.shape != "wedge":
+        return err(f"{args.case}: [hopper] shape = {case.shape!r}: the meshes are the plane "
+                   "wedge's 2D model's (the axisymmetric 2D model is not built yet)")
     if args.h is not None and not args.h > 0:
         return err(f"--h {args.h:g} is not > 0 (element size in metres)")
     named = (read_toml(Path(args.case)).get("model") or {}).get("mesh")
