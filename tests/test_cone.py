@@ -210,6 +210,10 @@ def test_the_shape_key_is_validated_and_the_cone_has_no_2d_model(tmp_path):
                         str(out), "--model", "2d", "--quiet"], capture_output=True, text=True)
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "no 2d model" in r.stderr
     assert not out.exists()
+    r = subprocess.run([sys.executable, "-m", "fem_hopper", "compare", str(path), "--out",
+                        str(tmp_path / "cmp"), "--quiet"], capture_output=True, text=True)
+    assert r.returncode == 2 and "compare sets the 2D" in r.stderr
+    assert not (tmp_path / "cmp").exists()
     msh = tmp_path / "cone.msh"
     r = subprocess.run([sys.executable, "-m", "fem_hopper", "mesh", str(path), "-o", str(msh)],
                        capture_output=True, text=True)

@@ -59,6 +59,10 @@ def intervals(z, zone):
 
 def check_compare(case: Case) -> None:
     """Raise CaseError where the three models cannot all run ``case``."""
+    if case.shape != "wedge":
+        raise CaseError(f"{case.source}: [hopper] shape = {case.shape!r}: compare sets the 2D "
+                        "model beside the slice models, and the axisymmetric 2D model is not "
+                        "built yet (run --model theory and --model 1d)")
     ok, why = case.theory_validity()
     if not ok:
         raise CaseError(f"{case.source}: slice theory invalid: {why}")
