@@ -18,7 +18,7 @@ def test_quick_suite_passes_and_writes_its_report(tmp_path):
     assert "rows pass, passed" in r.stderr
     data = json.loads((out / "verification.json").read_text())
     assert data["passed"] and data["quick"]
-    assert [c["check"][0] for c in data["checks"]] == list("123456789")
+    assert [c["check"].split()[0] for c in data["checks"]] == [str(i) for i in range(1, 11)]
     rows = [row for c in data["checks"] for row in c["rows"]]
     assert len(rows) == data["total_rows"] > 100
     assert all(row["passed"] for row in rows)

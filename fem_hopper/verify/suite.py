@@ -3,8 +3,8 @@
 Example
 -------
 >>> from fem_hopper.verify.suite import CHECKS
->>> CHECKS[-2:]
-('radial', 'cone')
+>>> CHECKS[-3:]
+('radial', 'cone', 'axisymmetric')
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ from pathlib import Path
 from ..output.progress import Bar
 from . import figures
 from .common import PAPER_CASES, QUICK_CASES
+from .axisymmetric import check_axisymmetric
 from .cone import check_cone
 from .constitutive import check_constitutive
 from .dilatancy import check_dilatancy
@@ -31,7 +32,7 @@ from .report import write_json, write_report
 from .rows import load_thresholds
 
 CHECKS = ("constitutive", "elastic", "plastic", "newton", "dilatancy", "paper", "plane2d",
-          "radial", "cone")
+          "radial", "cone", "axisymmetric")
 # the cases and thresholds ship inside the package (a wheel has no checkout to walk up to)
 VERIFICATION_DIR = Path(str(resources.files("fem_hopper.verify") / "data"))
 
@@ -86,6 +87,9 @@ def _run_checks(checks, thresholds, cases_dir, cases, quick, out, fig_dir, done,
     if "cone" in checks:
         say("verify: 9 conical hopper")
         done.append(check_cone(thresholds, quick))
+    if "axisymmetric" in checks:
+        say("verify: 10 axisymmetric elastic")
+        done.append(check_axisymmetric(thresholds))
 
 
 def run_suite(out, quick=False, verification_dir=VERIFICATION_DIR, checks=CHECKS,

@@ -37,7 +37,13 @@ XX, YY, ZZ = 0, 1, 2  # tensor axes (x, y, z); y is the plane-strain direction
 
 
 class PlaneStrainFE:
-    """Vector P2 plane strain on a skfem MeshTri whose coordinates are (x, z)."""
+    """Vector P2 plane strain on a skfem MeshTri whose coordinates are (x, z).
+
+    ``COMPONENTS`` are the tensor components the strain-displacement rows give, in
+    their order (a shear row is the engineering strain 2 eps_ab).
+    """
+
+    COMPONENTS = ((XX, XX), (ZZ, ZZ), (XX, ZZ))
 
     def __init__(self, mesh, material, plasticity=True):
         self.mesh = mesh
@@ -59,18 +65,26 @@ class PlaneStrainFE:
         """The material state the next increment starts from (rate independent)."""
         return {"eps_p": trial["eps_p"], "region": trial["region"]}
 
+    def _strain_rows(self, G, V):
+        """Compression-positive (eps_xx, eps_zz, gamma_xz) rows per local dof."""
+        return -np.stack([G[0, 0], G[1, 1], G[0, 1] + G[1, 0]], axis=2)  # (e, q, 3, i)
+
+    def _measure(self):
+        """The quadrature weights of integral ... dA."""
+        return np.asarray(self.basis.dx)
+
     def _element_arrays(self):
-        """B: compression-positive (eps_xx, eps_zz, gamma_xz) per local dof, and dx."""
+        """B: the strain rows of :meth:`_strain_rows` per local dof, and dx."""
         b = self.basis
         G = np.stack([np.asarray(f[0].grad) for f in b.basis], axis=-1)  # (2, 2, e, q, i)
         V = np.stack([np.asarray(f[0]) for f in b.basis], axis=-1)  # (2, e, q, i)
-        self.B = -np.stack([G[0, 0], G[1, 1], G[0, 1] + G[1, 0]], axis=2)  # (e, q, 3, i)
-        self.dx = np.asarray(b.dx)
+        self.xq = np.asarray(b.global_coordinates())                       # (2, e, q)
+        self.B = self._strain_rows(G, V)
+        self.dx = self._measure()
         self.BtW = (self.B * self.dx[..., None, None]).reshape(
             self.dx.shape[0], -1, self.B.shape[-1]).transpose(0, 2, 1)     # (e, i, q*3)
         self.dofs = b.element_dofs.T                                        # (e, i)
         self._V = V
-        self.xq = np.asarray(b.global_coordinates())                       # (2, e, q)
         # gravity b = (0, -1) per unit load
         self.weight = self.body_force(lambda x, z: (0.0 * x, -1.0 + 0.0 * z))
         rows = np.repeat(self.dofs, self.dofs.shape[1], axis=1).ravel()
@@ -91,17 +105,22 @@ class PlaneStrainFE:
         return np.bincount(self.dofs.ravel(), f.ravel(), minlength=self.basis.N)
 
     def strains(self, u):
-        e = np.einsum("eqai,ei->eqa", self.B, u[self.dofs]).reshape(-1, 3)
+        n = len(self.COMPONENTS)
+        e = np.einsum("eqai,ei->eqa", self.B, u[self.dofs]).reshape(-1, n)
         eps = np.zeros((e.shape[0], 3, 3))
-        eps[:, XX, XX], eps[:, ZZ, ZZ] = e[:, 0], e[:, 1]
-        eps[:, XX, ZZ] = eps[:, ZZ, XX] = 0.5 * e[:, 2]
+        for k, (a, b) in enumerate(self.COMPONENTS):
+            if a == b:
+                eps[:, a, a] = e[:, k]
+            else:
+                eps[:, a, b] = eps[:, b, a] = 0.5 * e[:, k]
         return eps
 
     def internal_force(self, sig):
         """Assembled integral sigma : eps(v) for quadrature-point stress tensors (n, 3, 3)."""
         ne, nq = self.dx.shape
-        s = np.stack([sig[:, XX, XX], sig[:, ZZ, ZZ], sig[:, XX, ZZ]], axis=-1)
-        return np.bincount(self.dofs.ravel(), (self.BtW @ s.reshape(ne, nq * 3, 1))[..., 0]
+        n = len(self.COMPONENTS)
+        s = np.stack([sig[:, a, b] for a, b in self.COMPONENTS], axis=-1)
+        return np.bincount(self.dofs.ravel(), (self.BtW @ s.reshape(ne, nq * n, 1))[..., 0]
                            .ravel(), minlength=self.ndofs)
 
     def evaluate(self, u, state, load, material=None):
@@ -113,11 +132,11 @@ class PlaneStrainFE:
         mat = self.material if material is None else material
         sig, C, new = self.update(self.strains(u), state, mat)
         ne, nq = self.dx.shape
-        ij = [(XX, XX), (ZZ, ZZ), (XX, ZZ)]
+        ij, n = self.COMPONENTS, len(self.COMPONENTS)
         D = np.stack([np.stack([C[:, a, b, k, l] for k, l in ij], axis=-1)
-                      for a, b in ij], axis=1)                           # (n, 3, 3)
+                      for a, b in ij], axis=1)                           # (n_qp, n, n)
         force = self.internal_force(sig)
-        DB = (D.reshape(ne, nq, 3, 3) @ self.B).reshape(ne, nq * 3, -1)
+        DB = (D.reshape(ne, nq, n, n) @ self.B).reshape(ne, nq * n, -1)
         Ke = self.BtW @ DB
         # K shares the pattern's index arrays (never changed in place): the wedge's
         # reduction recognises its pattern by the arrays' address, not by comparing
@@ -163,6 +182,41 @@ class PlaneStrainFE:
         vert = lu.solve(rhs)
         mid = 0.5 * (vert[self.mesh.facets[0]] + vert[self.mesh.facets[1]])
         return np.vstack([vert, mid])
+
+
+class AxisymmetricFE(PlaneStrainFE):
+    """Vector P2 on the half plane r >= 0 of an axisymmetric body, coordinates (r, z).
+
+    The strain rows add the hoop strain, eps_tt = -u_r/r (compression positive),
+    as the tensor's y component, so the return map sees the hoop stress as a
+    principal stress; every integral carries the measure r dr dz (per radian). The
+    axis condition u_r = 0 is the caller's (a Dirichlet condition on the axis
+    dofs); the quadrature points lie inside the triangles, never on the axis.
+
+    Example
+    -------
+    A solid cylinder under uniform strain eps_rr = eps_tt = a (u_r = -a r): the hoop
+    row gives the same strain as the radial one at every quadrature point.
+
+    >>> import numpy as np
+    >>> from skfem import MeshTri
+    >>> from fem_hopper.material.mohr_coulomb import MohrCoulomb
+    >>> fe = AxisymmetricFE(MeshTri().refined(1), MohrCoulomb(1.0, 0.3, 30.0, 0.0), False)
+    >>> r = fe.basis.doflocs[0]
+    >>> u = np.where(np.arange(fe.ndofs) % 2 == 0, -0.01 * r, 0.0)
+    >>> eps = fe.strains(u)
+    >>> bool(np.allclose(eps[:, 0, 0], 0.01) and np.allclose(eps[:, 1, 1], 0.01))
+    True
+    """
+
+    COMPONENTS = ((XX, XX), (ZZ, ZZ), (XX, ZZ), (YY, YY))
+
+    def _strain_rows(self, G, V):
+        hoop = -V[0] / self.xq[0][..., None]
+        return np.concatenate([super()._strain_rows(G, V), hoop[:, :, None, :]], axis=2)
+
+    def _measure(self):
+        return np.asarray(self.basis.dx) * self.xq[0]
 
 
 def lumped_boundary_mass(mesh, facets):
