@@ -7,13 +7,8 @@ import numpy as np
 from skfem import MeshTri
 
 from fem_hopper.material.mohr_coulomb import MohrCoulomb
-from fem_hopper.verify.axisymmetric import (
-    LAME_MESHES,
-    AxisymmetricFE,
-    lame_error,
-    patch_test,
-    solid_cylinder,
-)
+from fem_hopper.verify.axisymmetric import LAME_MESHES, lame_error, patch_test, solid_cylinder
+from fem_hopper.wedge.assembly import AxisymmetricFE
 
 
 def test_the_patch_test_is_passed_on_a_distorted_mesh():

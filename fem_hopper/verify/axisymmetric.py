@@ -24,7 +24,7 @@ from skfem import ElementTriP2, ElementVector, FacetBasis, LinearForm, MeshTri
 from ..material.mohr_coulomb import MohrCoulomb
 from ..wedge.assembly import AxisymmetricFE
 
-__all__ = ["AxisymmetricFE", "check_axisymmetric", "lame_error", "patch_test", "solid_cylinder"]
+__all__ = ["check_axisymmetric", "lame_error", "patch_test", "solid_cylinder"]
 from .common import observed_order
 from .rows import Recorder
 
