@@ -89,3 +89,21 @@ def test_resume_refuses_what_it_cannot_continue(case_file, tmp_path):
     assert r.returncode == 2 and "give no CASE" in r.stderr
     r = cli("run", case)
     assert r.returncode == 2 and "--out" in r.stderr
+
+
+def test_a_checkpoint_of_another_layout_is_refused_in_one_line(case_file, tmp_path):
+    import pickle
+    from dataclasses import replace
+    case = load_case(case_file(discharge={"u1_bar_max": 2.0, "steps": 8},
+                               model={"elements": 20}))
+    out = tmp_path / "stopped"
+    out.mkdir()
+    assert run_to_folder(case, out, on_state=_stop_at(4)).status == "interrupted"
+    data = pickle.loads((out / CHECKPOINT).read_bytes())
+    data["driver"] = replace(data["driver"], format=data["driver"].format - 1)
+    (out / CHECKPOINT).write_bytes(pickle.dumps(data))
+    before = sorted(p.name for p in out.rglob("*"))
+    r = cli("run", "--resume", out, "--quiet")
+    assert r.returncode == 2 and "has layout" in r.stderr and "Traceback" not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+    assert sorted(p.name for p in out.rglob("*")) == before      # nothing destroyed

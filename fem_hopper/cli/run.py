@@ -15,6 +15,7 @@ from ..output.progress import Progress
 from ..output.writer import prepare_out_dir
 from ..run import check_case, model_for, planned_increments
 from ..session import CHECKPOINT, load_checkpoint, run_to_folder, terminate_as_interrupt
+from ..solver.driver import CHECKPOINT_FORMAT
 from .common import err, mesh_argument
 
 
@@ -66,6 +67,10 @@ def _resume(args):
                    "can be resumed; a completed run removes its checkpoint)")
     case = data["case"]
     pos = data["driver"]
+    if pos.format != CHECKPOINT_FORMAT:
+        return err(f"--resume {out}: its {CHECKPOINT} has layout {pos.format}, this version "
+                   f"of fem-hopper continues layout {CHECKPOINT_FORMAT} only: run the case "
+                   "again")
     if not args.quiet:
         print(f"resuming {out} at step {pos.increments} (u1_bar {pos.u1:.6g}, load "
               f"{pos.load:.6g})", file=sys.stderr)
