@@ -20,7 +20,7 @@ from .runs import second_run
 # size, over the peak wall force, on the robustness grid's half fraction: the largest
 # change of a segment force and of a segment's envelope, and the rows whose segment
 # change is within their own branch noise (verification/mesh_effect.csv)
-DEFAULT_MESH_SEGMENT, DEFAULT_MESH_ENVELOPE = 0.04715, 0.02114
+DEFAULT_MESH_SEGMENT, DEFAULT_MESH_ENVELOPE = 0.046349, 0.02114
 DEFAULT_MESH_ROWS_WITHIN_NOISE = (0, 8)
 
 
