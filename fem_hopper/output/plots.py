@@ -53,12 +53,14 @@ def plot_state(case, state, path, kind):
     _shade_zones(ax, state)
     ax.plot(state.sigma_z_bar, state.z_bar, label="sigma_z_bar")
     ax.plot(state.sigma_x_bar, state.z_bar, label="sigma_x_bar")
-    ax.plot(state.sigma_y_bar, state.z_bar, label="sigma_y_bar")
+    ax.plot(state.sigma_y_bar, state.z_bar,
+            label="sigma_y_bar (hoop)" if case.shape == "cone" else "sigma_y_bar")
     ax.plot(state.wall_pressure(case.wall_factor), state.z_bar, "k", lw=2, label="sigma_n_bar")
     ax.set_xlabel("stress / (gamma z1), compression positive")
     ax.set_ylabel("z_bar = z / z1 (up from apex)")
     where = "along the wall" if kind == "2d" else "of the slices"
-    ax.set_title(f"{kind}: {state.stage}, u1_bar = {state.u1_bar:.4g}: the stresses {where}")
+    ax.set_title(f"{kind}, {case.shape}: {state.stage}, u1_bar = {state.u1_bar:.4g}: the "
+                 f"stresses {where}")
     _legend_outside(ax)
     ax.grid(alpha=0.3)
     fig.tight_layout()
@@ -93,14 +95,15 @@ def plot_sigma_n(case, states, path, kind, reference=None):
     if reference is not None:
         keys.append(Line2D([], [], color="0.4", ls="--", lw=1.1,
                            label="dashed: slice theory, same colour (hidden where they agree)"))
-    _radial_line(ax, radial_field(case.theta_w, case.wall_friction, case.phi), states[0].z_bar)
+    _radial_line(ax, radial_field(case.theta_w, case.wall_friction, case.phi, case.shape),
+                 states[0].z_bar)
     _en_curves(ax, case)
     handles, labels = ax.get_legend_handles_labels()
     order = ([h for h, lab in zip(handles, labels) if lab.startswith("u1_bar")] + keys
              + [h for h, lab in zip(handles, labels) if not lab.startswith("u1_bar")])
     ax.set_xlabel("sigma_n_bar = sigma_n / (gamma z1), compression positive")
     ax.set_ylabel("z_bar = z / z1 (up from the apex)")
-    ax.set_title(f"{kind}: wall normal pressure")
+    ax.set_title(f"{kind}, {case.shape}: wall normal pressure")
     ax.legend(handles=order, loc="upper left", bbox_to_anchor=(1.02, 1.0),
               borderaxespad=0.0, fontsize=8)
     ax.grid(alpha=0.3)
