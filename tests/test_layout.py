@@ -12,6 +12,8 @@ fails here before anyone has to notice it.
 """
 
 import ast
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -157,3 +159,15 @@ def test_the_solvers_functions_are_short():
             if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
                 length = node.end_lineno - node.lineno + 1
                 assert length <= 60, f"{name}.{node.name}: {length} lines"
+
+
+def test_the_check_command_loads_no_heavy_library():
+    """`fem-hopper check` answers from the case alone: importing its module loads none
+    of SciPy, scikit-fem, matplotlib, meshio or PyVista (SciPy's optimisers alone cost
+    0.4 s to import here), so that the command stays quick; a dependency one of them
+    brings in at module level fails this."""
+    code = ("import sys, fem_hopper.cli.check; print(sorted(m for m in sys.modules if "
+            "m.split('.')[0] in ('scipy', 'skfem', 'matplotlib', 'meshio', 'pyvista')))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.strip()
+    assert out == "[]", out

@@ -28,9 +28,7 @@ import math
 
 import numpy as np
 
-from scipy.optimize import brentq
-
-from .radial import RadialField, closed_form_cone_limit, radial_field, wall_angle
+from .radial import RadialField, closed_form_cone_limit, cone_fan_angle, radial_field
 
 KINEMATIC_LIMIT_DEG = 45.0   # sigma_1 at 45 deg from e_theta: the radial velocity vanishes
 
@@ -103,21 +101,29 @@ def cone_flow_pattern(theta_w: float, wall_friction: float, phi: float) -> dict:
     limit (nan) and the cone is not called mass flow.
     """
     limit = closed_form_cone_limit(wall_friction, phi)
-    # theta_c = fan - omega(mu): the mu at which it falls to theta_w
-    fan = limit + math.degrees(wall_angle(wall_friction, phi))
-
-    def gap(mu):
-        return fan - math.degrees(wall_angle(mu, phi)) - theta_w
-
-    top = phi * (1 - 1e-12)
-    if math.isnan(limit) or gap(0.0) <= 0:
-        mu_limit = 0.0 if not math.isnan(limit) else math.nan
-    else:
-        mu_limit = phi if gap(top) >= 0 else brentq(gap, 0.0, top, xtol=1e-12)
     field = radial_field(theta_w, wall_friction, phi, "cone")
     max_chi = float(np.degrees(field.chi.max())) if field.exists else math.nan
     return {"criterion": "cone, Jenike's limiting half-angle: theta_w < theta_c = 90 - "
                          "acos((1 - sin phi)/(2 sin phi))/2 - omega",
-            "limit_wall_friction": mu_limit, "limit_theta_w": limit,
-            "mass_flow": bool(theta_w < limit), "max_chi": max_chi,
+            "limit_wall_friction": _cone_limit_wall_friction(theta_w, phi),
+            "limit_theta_w": limit, "mass_flow": bool(theta_w < limit), "max_chi": max_chi,
             "wall_velocity": math.nan}
+
+
+def _cone_limit_wall_friction(theta_w, phi):
+    """The mu [deg] whose limiting cone half-angle is theta_w: omega(mu) = T with T =
+    fan - theta_w. omega = (mu + b)/2 with sin mu = sin(phi) sin b, so mu = 2T - b and
+    sin(2T - b) = sin(phi) sin b, i.e. tan b = sin 2T / (sin phi + cos 2T). 0 where even
+    a smooth wall is past theta_w, phi where no wall below phi is, nan where the
+    criterion gives no limit."""
+    fan = cone_fan_angle(phi)
+    if math.isnan(fan):
+        return math.nan
+    T = math.radians(fan - theta_w)
+    if T <= 0:
+        return 0.0
+    if T >= math.radians(0.5 * (phi + 90.0)):   # omega(phi), the largest omega there is
+        return phi
+    mu = math.degrees(2 * T - math.atan2(math.sin(2 * T),
+                                         math.sin(math.radians(phi)) + math.cos(2 * T)))
+    return min(mu, phi)

@@ -308,15 +308,22 @@ def radial_field(theta_w: float, wall_friction: float, phi: float, geometry: str
                        t, s, chi, ds, dchi)
 
 
-def closed_form_cone_limit(wall_friction: float, phi: float) -> float:
-    """Jenike's limiting cone half angle as printed by Leung et al. (2019), eqs 5-6 [deg]:
-    90 - acos((1 - sin phi)/(2 sin phi))/2 - omega; nan where sin phi <= 1/3 (phi <=
-    19.47 deg), where the acos has no argument in range and the form gives no limit."""
+def cone_fan_angle(phi: float) -> float:
+    """theta + chi of the cone's zero-axis-stress solution, 90 - acos((1 - sin phi)/(2 sin
+    phi))/2 [deg]: the angle of sigma_1 to the horizontal that the cone solutions
+    collapse onto; nan where sin phi <= 1/3 (phi <= 19.47 deg), where the acos has no
+    argument in range."""
     A = math.sin(math.radians(phi))
     if (1 - A) / (2 * A) > 1:
         return math.nan
-    return 90.0 - 0.5 * math.degrees(math.acos((1 - A) / (2 * A))) \
-        - math.degrees(wall_angle(wall_friction, phi))
+    return 90.0 - 0.5 * math.degrees(math.acos((1 - A) / (2 * A)))
+
+
+def closed_form_cone_limit(wall_friction: float, phi: float) -> float:
+    """Jenike's limiting cone half angle as printed by Leung et al. (2019), eqs 5-6 [deg]:
+    :func:`cone_fan_angle` - omega; nan where sin phi <= 1/3 (phi <= 19.47 deg), where
+    the form gives no limit."""
+    return cone_fan_angle(phi) - math.degrees(wall_angle(wall_friction, phi))
 
 
 def cone_limit(wall_friction: float, phi: float, s0: float = 1e-9,
