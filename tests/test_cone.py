@@ -207,16 +207,16 @@ def test_the_shape_key_is_validated_and_the_cone_has_no_2d_model(tmp_path):
                     'psi = 0.0\nc = 0.0\ngamma = 1e4\n')
     out = tmp_path / "out"
     r = subprocess.run([sys.executable, "-m", "fem_hopper", "run", str(path), "--out",
-                        str(out), "--model", "2d", "--quiet"], capture_output=True, text=True)
+                        str(out), "--model", "2d", "--quiet"], capture_output=True, text=True, check=False)
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "no 2d model" in r.stderr
     assert not out.exists()
     r = subprocess.run([sys.executable, "-m", "fem_hopper", "compare", str(path), "--out",
-                        str(tmp_path / "cmp"), "--quiet"], capture_output=True, text=True)
+                        str(tmp_path / "cmp"), "--quiet"], capture_output=True, text=True, check=False)
     assert r.returncode == 2 and "compare sets the 2D" in r.stderr
     assert not (tmp_path / "cmp").exists()
     msh = tmp_path / "cone.msh"
     r = subprocess.run([sys.executable, "-m", "fem_hopper", "mesh", str(path), "-o", str(msh)],
-                       capture_output=True, text=True)
+                       capture_output=True, text=True, check=False)
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "shape = 'cone'" in r.stderr
     assert not msh.exists()
 
@@ -229,7 +229,7 @@ def test_a_cone_run_writes_its_shape_and_hoop_stress(tmp_path):
                     'steps = 5\n[model]\nelements = 40\n')
     out = tmp_path / "out"
     r = subprocess.run([sys.executable, "-m", "fem_hopper", "run", str(path), "--out",
-                        str(out), "--quiet"], capture_output=True, text=True)
+                        str(out), "--quiet"], capture_output=True, text=True, check=False)
     assert r.returncode == 0, r.stderr
     import json
     summary = json.loads((out / "summary.json").read_text())
@@ -268,8 +268,7 @@ def test_a_low_friction_angle_gives_no_cone_limit_and_says_so():
     # sin phi <= 1/3: the printed criterion's acos has no argument in range; derived
     # (and so check) must still answer for both shapes
     from fem_hopper.theory.derived import derived, flow_warning
-    low = dict(theta_w=20.0, mu=10.0, phi=15.0, nu=0.45, N=5.0)
-    cone = cone_case(*low.values())
+    cone = cone_case(20.0, 10.0, 15.0, 0.45, 5.0)
     d = derived(cone)
     assert math.isnan(d["flow_pattern"]["limit_theta_w"]) and not d["flow_pattern"]["mass_flow"]
     assert "gives no limiting half-angle" in flow_warning(cone)

@@ -200,9 +200,9 @@ def hopper_case(theta_w, mu, phi, nu, N, shape, **tables):
 
 
 def cone_table():
-    out = ["| theta_w / mu / phi, nu, N | shape | eta_bar, filling | u1_bar at the switch "
-           "| u1_bar fully passive (xi_bar) | max sigma_n_bar: filling / passive / peak "
-           "(z_bar) | overpressure local / global | 1D FE peak / theory peak - 1 |",
+    out = [("| theta_w / mu / phi, nu, N | shape | eta_bar, filling | u1_bar at the switch "
+            "| u1_bar fully passive (xi_bar) | max sigma_n_bar: filling / passive / peak "
+            "(z_bar) | overpressure local / global | 1D FE peak / theory peak - 1 |"),
            "|---|---|---|---|---|---|---|---|"]
     for hopper in CONE_VS_WEDGE:
         for shape in ("wedge", "cone"):

@@ -32,8 +32,8 @@ from ..errors import CaseError
 from .schema import (
     LINEAR_SOLVERS,
     MODEL_KINDS,
-    SHAPES,
     SCHEMA,
+    SHAPES,
     TOP_LEVEL,
     fail,
     is_number,

@@ -17,8 +17,8 @@ from pathlib import Path
 
 from ..output.progress import Bar
 from . import figures
-from .common import PAPER_CASES, QUICK_CASES
 from .axisymmetric import check_axisymmetric
+from .common import PAPER_CASES, QUICK_CASES
 from .cone import check_cone
 from .constitutive import check_constitutive
 from .dilatancy import check_dilatancy
