@@ -23,10 +23,10 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
-from findings_tables import hopper_case
 
 from fem_hopper.theory.model import key_results, state_of
 from fem_hopper.theory.slice_theory import SliceTheory
+from fem_hopper.verify.common import hopper_case
 
 HOPPER = (20.0, 20.0, 35.0, 0.3, 7.0)
 STYLE = {"wedge": "-", "cone": "--"}

@@ -47,6 +47,7 @@ from fem_hopper.theory.en1991 import exponent_n
 from fem_hopper.theory.model import key_results as theory_key_results
 from fem_hopper.theory.radial import radial_field
 from fem_hopper.theory.slice_theory import SliceTheory
+from fem_hopper.verify.common import hopper_case
 
 XI = (1.01, 2.0, 6.0, 12.0)
 
@@ -188,15 +189,6 @@ def radial_table():
 # examples/cone_sand.toml's hopper
 CONE_VS_WEDGE = ((15.0, 20.0, 35.0, 0.3, 10.0), (30.0, 15.0, 40.0, 0.3, 10.0),
                  (20.0, 20.0, 35.0, 0.3, 7.0))
-
-
-def hopper_case(theta_w, mu, phi, nu, N, shape, **tables):
-    """A normalised hopper (gamma = E = z1 = 1) of ``shape``, psi = 0."""
-    return case_from_dict({
-        "hopper": {"shape": shape, "theta_w": theta_w, "wall_friction": mu, "z1": 1.0,
-                   "z2": N},
-        "material": {"E": 1.0, "nu": nu, "phi": phi, "psi": 0.0, "c": 0.0, "gamma": 1.0},
-        **tables})
 
 
 def cone_table():

@@ -23,10 +23,11 @@ from skfem import ElementTriP2, ElementVector, FacetBasis, LinearForm, MeshTri
 
 from ..material.mohr_coulomb import MohrCoulomb
 from ..wedge.assembly import AxisymmetricFE
+from .common import observed_order
+from .plane2d import component_dofs
+from .rows import Recorder
 
 __all__ = ["check_axisymmetric", "lame_error", "patch_test", "solid_cylinder"]
-from .common import observed_order
-from .rows import Recorder
 
 E, NU, P = 1.0, 0.3, 1e-3
 LAME_MESHES = (4, 8, 16)
@@ -60,13 +61,6 @@ def solve(fe, f, fixed, values):
     return u
 
 
-def dofs_where(fe, component, where):
-    """The dofs of displacement ``component`` (0: u_r, 1: u_z) where ``where(r, z)``."""
-    locs = fe.basis.doflocs
-    comp = np.arange(fe.ndofs) % 2 == component
-    return np.nonzero(comp & where(locs[0], locs[1]))[0]
-
-
 def stresses(fe, u):
     return fe.update(fe.strains(u), fe.initial_state(), fe.material)[0]
 
@@ -95,8 +89,8 @@ def solid_cylinder():
     mesh = MeshTri.init_tensor(np.linspace(0.0, 1.0, 6), np.linspace(0.0, 0.5, 4))
     fe = elastic(mesh)
     fixed = np.unique(np.concatenate([
-        dofs_where(fe, 0, lambda r, z: np.isclose(r, 0.0)),
-        dofs_where(fe, 1, lambda r, z: np.isclose(z, 0.0) | np.isclose(z, 0.5))]))
+        component_dofs(fe, 0, lambda r, z: np.isclose(r, 0.0)),
+        component_dofs(fe, 1, lambda r, z: np.isclose(z, 0.0) | np.isclose(z, 0.5))]))
     u = solve(fe, pressure_load(fe, 1.0, -P), fixed, 0.0)
     radial = np.arange(fe.ndofs) % 2 == 0
     exact = np.where(radial, -P * (1 + NU) * (1 - 2 * NU) * fe.basis.doflocs[0] / E, 0.0)
@@ -111,7 +105,7 @@ def lame_error(n):
     a, b = 1.0, 2.0
     mesh = MeshTri.init_tensor(np.linspace(a, b, n + 1), np.linspace(0.0, 0.5, n // 2 + 1))
     fe = elastic(mesh)
-    fixed = dofs_where(fe, 1, lambda r, z: np.isclose(z, 0.0) | np.isclose(z, 0.5))
+    fixed = component_dofs(fe, 1, lambda r, z: np.isclose(z, 0.0) | np.isclose(z, 0.5))
     u = solve(fe, pressure_load(fe, a, P), fixed, 0.0)
     ur = np.asarray(fe.basis.interpolate(u)[0])
     r = fe.xq[0]

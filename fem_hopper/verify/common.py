@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..case import load_case, with_overrides
+from ..case import case_from_dict, load_case, with_overrides
 from ..run import run
 from ..theory.slice_theory import SliceTheory
 
@@ -16,6 +16,16 @@ QUICK_CASES = ["seed_t15_N15", "seed_t30_N5"]
 
 def paper_case(cases_dir, name, **changes):
     return with_overrides(load_case(Path(cases_dir) / f"{name}.toml"), **changes)
+
+
+def hopper_case(theta_w, mu, phi, nu, N, shape="wedge", **tables):
+    """A normalised hopper of ``shape`` (gamma = E = z1 = 1, z2 = N), psi = c = 0;
+    ``tables`` add whole case tables (``discharge``, ``model``)."""
+    return case_from_dict({
+        "hopper": {"shape": shape, "theta_w": theta_w, "wall_friction": mu, "z1": 1.0,
+                   "z2": N},
+        "material": {"E": 1.0, "nu": nu, "phi": phi, "psi": 0.0, "c": 0.0, "gamma": 1.0},
+        **tables})
 
 
 def fe_run(case, model=None):

@@ -21,10 +21,9 @@ import math
 
 import numpy as np
 
-from ..case import case_from_dict
 from ..theory.en1991 import exponent_n
 from ..theory.slice_theory import SliceTheory
-from .common import fe_run, profile_errors
+from .common import fe_run, hopper_case, profile_errors
 from .rows import COMPARISON_FAILURES, Recorder
 
 # (theta_w, mu, phi, nu, N): cones in mass flow that the tests do not use; the quick
@@ -34,15 +33,6 @@ CONES = ((18.0, 22.0, 34.0, 0.28, 9.0), (28.0, 12.0, 38.0, 0.32, 6.0),
 XI_FRACTIONS = (0.25, 0.5, 0.75)
 # elements per unit of z_bar: h = 0.025, the wedge's finest mesh in check 3
 ELEMENTS_PER_UNIT = 40
-
-
-def cone_case(theta_w, mu, phi, nu, N, **model):
-    """A normalised cone (gamma = E = z1 = 1), psi = 0."""
-    return case_from_dict({
-        "hopper": {"shape": "cone", "theta_w": theta_w, "wall_friction": mu, "z1": 1.0,
-                   "z2": N},
-        "material": {"E": 1.0, "nu": nu, "phi": phi, "psi": 0.0, "c": 0.0, "gamma": 1.0},
-        **model})
 
 
 def _name(cone):
@@ -58,9 +48,10 @@ def _stage_points(th):
 
 def _fe_rows(rec, cone, th):
     pts = _stage_points(th)
-    case = cone_case(*cone, model={"elements": int(ELEMENTS_PER_UNIT * (cone[4] - 1))},
-                     discharge={"u1_bar_max": 1.2 * th.u1_fully_passive, "steps": 120,
-                                "record": [u for _, u in pts[1:]]})
+    case = hopper_case(*cone, "cone",
+                       model={"elements": int(ELEMENTS_PER_UNIT * (cone[4] - 1))},
+                       discharge={"u1_bar_max": 1.2 * th.u1_fully_passive, "steps": 120,
+                                  "record": [u for _, u in pts[1:]]})
     states = [s for s, r in fe_run(case) if r]
     for (label, _), s in zip(pts, states):
         err, _ = profile_errors(case, s, th)
@@ -90,7 +81,7 @@ def _closed_form_rows(rec, cone, th):
 def check_cone(thresholds, quick):
     rec = Recorder("9 conical hopper", thresholds)
     for cone in CONES[:1] if quick else CONES:
-        th = SliceTheory.from_case(cone_case(*cone))
+        th = SliceTheory.from_case(hopper_case(*cone, "cone"))
         _closed_form_rows(rec, cone, th)
         try:
             _fe_rows(rec, cone, th)
