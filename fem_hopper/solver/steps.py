@@ -116,11 +116,12 @@ class StepController:
         doubled if this one was easy and was not itself the cut step of a failure
         (as MOOSE's IterationAdaptiveDT does after a cut-back: the size that just
         failed is not tried again at once)."""
+        done = replace(self, reached=None)   # a step converged: no try under way
         if self.cut_since:
-            return replace(self, cut_since=False, reached=None)
+            return replace(done, cut_since=False)
         if iterations <= GROW_ITERATIONS:
-            return replace(self, size=min(1.0, 2 * self.size), reached=None)
-        return replace(self, reached=None)
+            return replace(done, size=min(1.0, 2 * self.size))
+        return done
 
     def new_target(self) -> StepController:
         """The controller on landing at a target: the whole increment tried first
