@@ -34,8 +34,7 @@ def check_case(case: Case) -> list[str]:
     Raises
     ------
     CaseError
-        A surcharge (every model has a free surface), a cone for the 2D model
-        (which is the plane wedge's), or a case the 2D model refuses
+        A surcharge (every model has a free surface), or a case the 2D model refuses
         (:func:`fem_hopper.wedge.refusals.check_case`).
     TheoryInvalidError
         The slice theory's assumptions fail (kind "theory").
@@ -56,10 +55,6 @@ def check_case(case: Case) -> list[str]:
         if not ok:
             raise TheoryInvalidError(f"{case.source}: slice theory invalid: {why}")
     elif case.kind == "2d":
-        if case.shape != "wedge":
-            raise CaseError(f"{case.source}: [hopper] shape = {case.shape!r} has no 2d model "
-                            "(the axisymmetric 2D model is not built yet): use --model 1d "
-                            "or theory")
         warnings += wedge_refusals(case)
     return warnings
 

@@ -187,7 +187,7 @@ def test_the_cone_1d_tangent_is_the_residuals_derivative():
     assert np.allclose(R, ev.residual, atol=1e-12) and np.allclose(Ks.toarray(), K, atol=1e-12)
 
 
-def test_the_shape_key_is_validated_and_the_cone_has_no_2d_model(tmp_path):
+def test_the_shape_key_is_validated():
     base = {"hopper": {"theta_w": 20.0, "wall_friction": 20.0, "z1": 1.0, "z2": 5.0},
             "material": {"E": 1e7, "nu": 0.3, "phi": 30.0, "psi": 0.0, "c": 0.0,
                          "gamma": 1e4}}
@@ -196,29 +196,10 @@ def test_the_shape_key_is_validated_and_the_cone_has_no_2d_model(tmp_path):
                                         r"wedge, cone"):
         case_from_dict({**base, "hopper": {**base["hopper"], "shape": "pyramid"}})
     cone = {**base, "hopper": {**base["hopper"], "shape": "cone"}}
-    with pytest.raises(CaseError, match="kind = theory or 1d"):
-        case_from_dict({**cone, "model": {"kind": "2d"}})
     with pytest.raises(CaseError, match="deformation_theory = true needs"):
         case_from_dict({**cone, "model": {"deformation_theory": True}})
     assert case_from_dict(cone).derived()["shape"] == "cone"
-    path = tmp_path / "cone.toml"
-    path.write_text('[hopper]\nshape = "cone"\ntheta_w = 20.0\nwall_friction = 20.0\n'
-                    'z1 = 1.0\nz2 = 5.0\n[material]\nE = 1e7\nnu = 0.3\nphi = 30.0\n'
-                    'psi = 0.0\nc = 0.0\ngamma = 1e4\n')
-    out = tmp_path / "out"
-    r = subprocess.run([sys.executable, "-m", "fem_hopper", "run", str(path), "--out",
-                        str(out), "--model", "2d", "--quiet"], capture_output=True, text=True, check=False)
-    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "no 2d model" in r.stderr
-    assert not out.exists()
-    r = subprocess.run([sys.executable, "-m", "fem_hopper", "compare", str(path), "--out",
-                        str(tmp_path / "cmp"), "--quiet"], capture_output=True, text=True, check=False)
-    assert r.returncode == 2 and "compare sets the 2D" in r.stderr
-    assert not (tmp_path / "cmp").exists()
-    msh = tmp_path / "cone.msh"
-    r = subprocess.run([sys.executable, "-m", "fem_hopper", "mesh", str(path), "-o", str(msh)],
-                       capture_output=True, text=True, check=False)
-    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "shape = 'cone'" in r.stderr
-    assert not msh.exists()
+    assert case_from_dict({**cone, "model": {"kind": "2d"}}).shape == "cone"
 
 
 def test_a_cone_run_writes_its_shape_and_hoop_stress(tmp_path):
@@ -277,3 +258,16 @@ def test_a_low_friction_angle_gives_no_cone_limit_and_says_so():
                             "material": {"E": 1.0, "nu": 0.45, "phi": 15.0, "psi": 0.0,
                                          "c": 0.0, "gamma": 1.0}})
     assert derived(wedge)["flow_pattern"]["mass_flow"]       # tan 10 < sin 15
+
+
+def test_a_wall_rougher_than_the_material_gives_no_cone_limit_and_says_so():
+    # mu > phi: the wall condition sin mu = sin phi sin b has no root, so neither the
+    # cone field nor Jenike's limit exists; check and the chart must still answer
+    from fem_hopper.theory.derived import derived, flow_warning
+    from fem_hopper.theory.radial import closed_form_cone_limit
+    assert math.isnan(closed_form_cone_limit(40.0, 36.0))
+    assert closed_form_cone_limit(36.0, 36.0) < 0      # mu = phi: a limit, below 0 deg
+    cone = cone_case(15.0, 40.0, 36.0, 0.3, 4.0)
+    fp = derived(cone)["flow_pattern"]
+    assert math.isnan(fp["limit_theta_w"]) and not fp["mass_flow"]
+    assert "wall_friction = 40 deg > phi = 36 deg: no radial stress field" in flow_warning(cone)

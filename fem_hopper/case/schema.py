@@ -54,8 +54,8 @@ def _at_least(n):
 SCHEMA = {
     "hopper": {
         "shape": ("string", "wedge", None,
-                  ("wedge (plane strain) | cone (axisymmetric; the slice theory and the "
-                   "1D model)")),
+                  ("wedge (plane strain) | cone (axisymmetric; the 2D model on its "
+                   "meridian half plane)")),
         "theta_w": ("number", REQUIRED, _open(0, 90),
                     "wall inclination from the vertical axis [deg] (the cone's half-angle)"),
         "wall_friction": ("number", REQUIRED, _halfopen(0, 90),

@@ -269,9 +269,6 @@ def case_from_dict(data: dict, source: str = "<dict>", base_dir=None) -> Case:
 def _cross_checks(source, h, m, d, mo, base_dir):
     if h["shape"] not in SHAPES:
         fail(source, f"[hopper] shape = {h['shape']!r} is not one of {', '.join(SHAPES)}")
-    if h["shape"] == "cone" and mo["kind"] == "2d":
-        fail(source, "[hopper] shape = 'cone' needs [model] kind = theory or 1d (the "
-                      "axisymmetric 2D model is not built yet), got kind = '2d'")
     if h["shape"] == "cone" and mo["deformation_theory"]:
         fail(source, "[model] deformation_theory = true needs [hopper] shape = 'wedge' (the "
                       "paper's deformation theory is plane strain), got shape = 'cone'")

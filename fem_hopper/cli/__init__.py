@@ -73,19 +73,21 @@ def build_parser():
     v.add_argument("--quick", action="store_true",
                    help="two paper cases instead of six (the CI subset)")
     v.add_argument("--only", help="comma-separated subset of: constitutive, elastic, "
-                   "plastic, newton, dilatancy, paper, plane2d, radial")
+                   "plastic, newton, dilatancy, paper, plane2d, radial, cone, axisymmetric")
     v.add_argument("--verification-dir", help="folder with thresholds.toml and cases/ "
                    "(default: the cases and thresholds shipped in fem_hopper/verify/data)")
     v.add_argument("--force", action="store_true", help="overwrite a non-empty --out")
     v.add_argument("--quiet", action="store_true", help="no progress on stderr")
     v.set_defaults(command="verify")
-    m = sub.add_parser("mesh", help="write a triangular wedge mesh (gmsh 2.2) for the 2D model")
+    m = sub.add_parser("mesh", help="write a triangular mesh (gmsh 2.2) of the hopper for "
+                       "the 2D model")
     m.add_argument("case")
     m.add_argument("-o", "--output", help="the .msh file to write (default: the case's "
                    "[model] mesh)")
     m.add_argument("--h", type=float, help="element size at mid-height [m] "
                    "(default (z2 - z1)/24); rows shrink towards the outlet")
-    m.add_argument("--half", action="store_true", help="right half with a symmetry axis")
+    m.add_argument("--half", action="store_true", help="right half with a symmetry axis "
+                   "(a cone's mesh always is: its meridian half plane)")
     m.add_argument("--force", action="store_true", help="overwrite an existing file")
     m.set_defaults(command="mesh")
     i = sub.add_parser("init", help="write starter case files into a folder (the seed "

@@ -16,9 +16,6 @@ def main(args):
     """``fem-hopper mesh``: write the case's mesh; the exit status."""
     # the case's own [model] mesh may be the file this makes: it need not exist
     case = load_case(args.case, mesh_file=False)
-    if case.shape != "wedge":
-        return err(f"{args.case}: [hopper] shape = {case.shape!r}: the meshes are the plane "
-                   "wedge's 2D model's (the axisymmetric 2D model is not built yet)")
     if args.h is not None and not args.h > 0:
         return err(f"--h {args.h:g} is not > 0 (element size in metres)")
     named = (read_toml(Path(args.case)).get("model") or {}).get("mesh")
@@ -33,7 +30,8 @@ def main(args):
     if out.exists() and not args.force:
         return err(f"-o {out} exists (use --force to overwrite)")
     out.parent.mkdir(parents=True, exist_ok=True)
-    mesh = wedge_mesh_for_case(case, args.h, args.half)
+    # a cone's 2D model is axisymmetric: its mesh is the meridian half plane r >= 0
+    mesh = wedge_mesh_for_case(case, args.h, args.half or case.shape == "cone")
     write_mesh(mesh, out)
     ntri = len(mesh.cells_dict["triangle"])
     print(f"{out}: {ntri} triangles, {len(mesh.points)} vertices, boundaries "

@@ -1,7 +1,9 @@
-"""The 2D plane-strain wedge model: one composed model and its parts.
+"""The 2D model, plane-strain wedge or axisymmetric cone: one composed model and its parts.
 
-Lives here: the triangular wedge mesh generator and reader (:mod:`.mesh`), the
-plane-strain P2 assembly with the tensor return map (:mod:`.assembly`), the dofs
+Lives here: the triangular wedge mesh generator and reader (:mod:`.mesh`; a
+cone's mesh is the same half trapezoid, its meridian half plane), the
+plane-strain and axisymmetric P2 assemblies with the tensor return map
+(:mod:`.assembly`), the dofs
 and their constraints (:mod:`.dofs`), the wall friction folded into the wall rows
 (:mod:`.walls`), the unilateral wall contact decided in every Newton iteration
 (:mod:`.contact`), the regularised material at each load (:mod:`.regularisation`),

@@ -219,16 +219,20 @@ class AxisymmetricFE(PlaneStrainFE):
         return np.asarray(self.basis.dx) * self.xq[0]
 
 
-def lumped_boundary_mass(mesh, facets):
+def lumped_boundary_mass(mesh, facets, axisymmetric=False):
     """(dofs, lumped, xz) of the scalar P2 dofs on ``facets``: the dofs (sorted), the
     row sums of their boundary mass (Simpson's 1/6, 4/6, 1/6 of each edge's length,
     all positive) and their locations. A nodal reaction over its lumped length is
-    the boundary pressure the wall and the outlet are read with."""
+    the boundary pressure the wall and the outlet are read with.
+
+    ``axisymmetric``: the mass of the measure r ds (per radian), as the
+    axisymmetric reactions are. Its row sums are positive off the axis and 0 at a
+    node on it (a vertex function of a P2 edge has zero moment in r along it)."""
     fb = FacetBasis(mesh, ElementTriP2(), facets=facets)
 
     @BilinearForm
-    def mass(u, v, _):
-        return u * v
+    def mass(u, v, w):
+        return u * v * w.x[0] if axisymmetric else u * v
 
     dofs = np.unique(fb.get_dofs(facets).flatten())
     M = mass.assemble(fb).tocsr()[dofs][:, dofs].tocsc()

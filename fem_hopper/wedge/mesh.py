@@ -196,8 +196,11 @@ def load_mesh(case: Case, h: float | None = None, half: bool = True) -> MeshTri:
     """The case's mesh in normalised coordinates: ``[model] mesh`` or a generated one.
 
     A file is refused (ValueError naming it) when it cannot be read, lacks a
-    boundary the model needs, or does not fit the case (:func:`misfit`).
+    boundary the model needs, or does not fit the case (:func:`misfit`). A cone's
+    mesh is its meridian half plane r = x >= 0, whose axis is a boundary: the
+    generated one is always the half, and a whole-width file is refused.
     """
+    half = half or case.shape == "cone"
     if case.mesh:
         mesh = _quiet_load(case.mesh)
     else:
@@ -215,6 +218,10 @@ def load_mesh(case: Case, h: float | None = None, half: bool = True) -> MeshTri:
                          f"'{missing[0]}' (boundaries found: {found}; needs wall, outlet, "
                          "surface and, for a half model, axis)")
     problem = misfit(mesh, case)
+    if not problem and case.shape == "cone" and mesh.p[0].min() < -1e-9:
+        problem = (f"x reaches {mesh.p[0].min():.4g} m, but a cone's mesh is its meridian "
+                   "half plane r = x >= 0 with the axis as a boundary; make one with "
+                   "fem-hopper mesh CASE")
     if problem:
         raise ValueError(f"mesh {case.mesh or '<generated>'}: {problem}")
     return mesh.scaled(1.0 / case.z1) if case.z1 != 1.0 else mesh

@@ -1,4 +1,4 @@
-"""2D plane-strain wedge model (scikit-fem, vector P2 triangles), normalised units.
+"""The 2D hopper model (scikit-fem, vector P2 triangles), normalised units.
 
 Coordinates (x, z) = (x, z)/z1 with z up from the apex; E = gamma = 1, as in
 the 1D model. Unknown: the displacement u = (u_x, u_z) (u_z < 0 is downward;
@@ -7,8 +7,13 @@ eps = -sym(grad u), and the weak form is
 
     integral sigma : eps(v) dA = integral b . v dA,     b = (0, -load),
 
-with eps_yy = 0 (plane strain, sigma_yy kept) and the Mohr-Coulomb tensor
-return map at every quadrature point.
+with the Mohr-Coulomb tensor return map at every quadrature point. The plane
+wedge (``[hopper] shape = "wedge"``) is plane strain: eps_yy = 0, sigma_yy kept.
+The cone (``shape = "cone"``) is axisymmetric on its meridian half plane, x the
+radius r: the tensor's y component is the hoop strain eps_yy = -u_x/r and its
+stress, dA is r dr dz (per radian), and the axis x = 0 holds u_x = 0
+(:class:`.assembly.AxisymmetricFE`). Everything else, the wall, the outlet and
+the solver, is the same for both.
 
 :class:`WedgeFE` is composed of parts with one job each: the assembly
 (:mod:`.assembly`), the dofs and their constraints (:mod:`.dofs`: outlet, axis,
@@ -42,7 +47,7 @@ import scipy.sparse as sp
 from ..case import Case
 from ..solver.protocol import Evaluation
 from ..solver.recoveries import BranchSwitch, PatientNewton, ViscousHomotopy
-from .assembly import PlaneStrainFE
+from .assembly import AxisymmetricFE, PlaneStrainFE
 from .branch import critical_modes, nearest_eigenpair
 from .contact import WallContact
 from .dofs import wedge_dofs
@@ -82,7 +87,8 @@ class WedgeFE:
             mesh = mesh.refined()
         self.mesh = mesh
         self.regularisation = Regularisation.of(case)
-        self.fe = PlaneStrainFE(mesh, self.regularisation.base, case.plasticity)
+        assembly = AxisymmetricFE if case.shape == "cone" else PlaneStrainFE
+        self.fe = assembly(mesh, self.regularisation.base, case.plasticity)
         self.dofs = wedge_dofs(self.fe.basis, mesh, case.theta_w, case.outlet)
         self.prescribed_dofs, self.weight = self.dofs.prescribed_dofs, self.fe.weight
         self.ndofs = self.fe.ndofs

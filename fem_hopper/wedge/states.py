@@ -38,6 +38,8 @@ class WedgeStates:
 
     def __init__(self, case, fe, dofs, friction):
         self.case, self.fe, self.dofs, self.friction = case, fe, dofs, friction
+        # the cone's reactions are per radian of azimuth, over the measure r ds
+        self.axisymmetric = case.shape == "cone"
         self.mesh, self.weight = fe.mesh, fe.weight
         self.tan_w, self.tan_mu = math.tan(math.radians(case.theta_w)), case.tan_mu
         self._wall_mass()
@@ -50,7 +52,7 @@ class WedgeStates:
     def _wall_mass(self):
         """Boundary mass of the wall, to turn nodal normal reactions into pressure."""
         self._wall_scalar, lumped, self.wall_xz = lumped_boundary_mass(
-            self.mesh, self.mesh.boundaries["wall"])
+            self.mesh, self.mesh.boundaries["wall"], self.axisymmetric)
         # vector dof pairs of the same wall points, in the same order (the corner,
         # prescribed, has none)
         vec = {tuple(np.round(self.fe.basis.doflocs[:, ix], 12)): (ix, iz)
@@ -150,7 +152,8 @@ class WedgeStates:
 
     def _outlet_nodes(self):
         """The outlet's vertical dofs without the corners, and their lumped lengths."""
-        scalar, lumped, xz = lumped_boundary_mass(self.mesh, self.mesh.boundaries["outlet"])
+        scalar, lumped, xz = lumped_boundary_mass(self.mesh, self.mesh.boundaries["outlet"],
+                                                  self.axisymmetric)
         corner = np.isclose(np.abs(xz[0]), self.tan_w * xz[1])
         # the vector dofs pair (u_x, u_z) in the scalar dofs' order (see _fields)
         return 2 * scalar[~corner] + 1, lumped[~corner]
@@ -226,6 +229,9 @@ class WedgeStates:
         point_data = {"displacement": np.c_[ux, np.zeros(n), uz], "stress": tensor,
                       "sigma_1": principal[:, 0], "sigma_2": principal[:, 1],
                       "sigma_3": principal[:, 2], "plastic_strain": ep}
+        if self.axisymmetric:
+            # the tensor's yy is the hoop stress; a scalar of its own to colour by
+            point_data["sigma_theta"] = syy
         return {"points": points, "cells": [("triangle6", tri6)], "point_data": point_data,
                 "axis": {"z_bar": self.mesh.p[1, order], "sigma_z_bar": szz[order],
                          "sigma_x_bar": sxx[order], "tau_xz_bar": sxz[order]}}
