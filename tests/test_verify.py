@@ -116,3 +116,11 @@ def test_a_threshold_without_its_reason_is_refused(tmp_path):
     assert "[constitutive] limit_stress needs limit, sense and why" in r.stderr
     assert (out / "keep.txt").read_text() == "mine"
     assert Path(out / "report.md").exists() is False
+
+
+def test_the_only_option_names_every_check():
+    from fem_hopper.cli import build_parser
+    from fem_hopper.verify.suite import CHECKS
+    verify = build_parser()._subparsers._group_actions[0].choices["verify"]
+    only = next(a for a in verify._actions if a.dest == "only").help
+    assert only.split("subset of: ")[1].split(", ") == list(CHECKS)

@@ -1,6 +1,6 @@
 """Check 10: the axisymmetric P2 assembly against exact elastic solutions.
 
-The assembly the cone's 2D model will stand on
+The assembly of the cone's 2D model
 (:class:`fem_hopper.wedge.assembly.AxisymmetricFE`: the hoop strain -u_r/r as a
 principal strain, the measure r dr dz), linear elastic, each against a closed form
 it does not use:

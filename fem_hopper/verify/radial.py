@@ -16,7 +16,10 @@ None of these uses the shooting's own equations as its reference:
   past that line: no check is possible there, and none is claimed);
 * the wedge's kinematic mass-flow limit (sigma_1 at 45 deg from the wall normal
   somewhere in the section) found on the numerical field against tan mu = sin phi;
-* the convergence of S_n with the RK4 steps (order 4).
+* the convergence of S_n with the RK4 steps (order 4);
+* the 2D model in steady discharge, plane wedges and axisymmetric cones, against
+  the field of its geometry: the mean wall pressure over a window above the
+  outlet corner, where the section is (nearly) fully plastic.
 
 Normalised units (gamma = 1), compression positive.
 """
@@ -106,17 +109,29 @@ def max_chi(theta_w, mu, phi):
 
 
 # steady discharge of the 2D model against the radial field: (theta_w, mu, phi), the
-# two compare examples whose sections near the outlet are the most plastic
+# two compare examples whose sections near the outlet are the most plastic, and three
+# cones in mass flow (Jenike's limits 44.8, 27.6 and 38.2 deg) that no setting of the
+# model was chosen on
 DISCHARGE_CASES = ((15.0, 30.0, 40.0), (30.0, 30.0, 40.0))
+DISCHARGE_CONES = ((10.0, 30.0, 40.0), (15.0, 20.0, 35.0), (25.0, 12.0, 38.0))
 WINDOW = (1.2, 3.0)
+# the cones' steady discharge: u1_bar = 60 in 60 increments (their window's ratio
+# moves by less than 4 % from u1_bar = 30 to 60, where at 15 the wide cone's passive
+# zone is still climbing through it), on half the default element size, (z2 - z1)/48:
+# on the default mesh the wide cone reads 1.110 (its window 85 % plastic), on half
+# of it 1.079, so the default mesh's discretisation error is of the bar's size there
+CONE_U1_BAR, CONE_STEPS, CONE_H = 60.0, 60, 4.0 / 48
 
 
-def discharge_against_radial(theta_w, mu, phi, h=None, u1_bar=15.0, steps=60):
+def discharge_against_radial(theta_w, mu, phi, h=None, u1_bar=15.0, steps=60,
+                             shape="wedge"):
     """(2D mean wall pressure / the radial field's over WINDOW, 2D plastic fraction there)
     at u1_bar, from a 2D run with the model's default settings (its discharge
-    viscosity, 0.004, included: rate independent these runs stop early)."""
+    viscosity, 0.004, included: rate independent these runs stop early); ``shape``
+    "wedge" (plane strain) or "cone" (axisymmetric), against that geometry's field."""
     case = case_from_dict({
-        "hopper": {"theta_w": theta_w, "wall_friction": mu, "z1": 1.0, "z2": 5.0},
+        "hopper": {"shape": shape, "theta_w": theta_w, "wall_friction": mu, "z1": 1.0,
+                   "z2": 5.0},
         "material": {"E": 1.0, "nu": 1 / 3, "phi": phi, "psi": 0.0, "c": 0.0, "gamma": 1.0},
         "discharge": {"u1_bar_max": u1_bar, "steps": steps}, "model": {"kind": "2d"}})
     last = None
@@ -124,9 +139,28 @@ def discharge_against_radial(theta_w, mu, phi, h=None, u1_bar=15.0, steps=60):
         last = state
     a, b = WINDOW
     n2d = segment_forces(last.z_bar, last.sigma_n_bar, True, a, b, 1, theta_w)[2][0]
-    f = radial_field(theta_w, mu, phi)
+    f = radial_field(theta_w, mu, phi, shape)
     n_radial = f.sigma_n_over_gamma_z * (b * b - a * a) / 2 / math.cos(math.radians(theta_w))
     return n2d / n_radial, plastic_fraction_in(last.fields, WINDOW)
+
+
+def _cone_rows(rec, cone, quick):
+    """The axisymmetric 2D model's steady discharge against the cone's radial field
+    (on h = 0.25 in the quick suite); the default mesh's ratio as a note (full)."""
+    tw, mu, phi = cone
+    h = 0.25 if quick else CONE_H
+    ratio, plastic = discharge_against_radial(tw, mu, phi, h, CONE_U1_BAR, CONE_STEPS, "cone")
+    name = f"2D cone {tw:g}/{mu:g}/{phi:g}, u1_bar = {CONE_U1_BAR:g}, h = {h:.3g}"
+    rec.add(name, "axisymmetric 2D mean wall pressure over 1.2 < z_bar < 3 / the cone's "
+            "radial field's", ratio, 1.0, "radial.discharge_2d_cone")
+    note = (f"{name}: 2D / radial mean wall pressure {ratio:.4f} with the section "
+            f"{plastic:.0%} plastic there")
+    if not quick:
+        coarse, coarse_plastic = discharge_against_radial(tw, mu, phi, None, CONE_U1_BAR,
+                                                          CONE_STEPS, "cone")
+        note += (f"; on the default mesh (h = 0.167) {coarse:.4f}, "
+                 f"{coarse_plastic:.0%} plastic")
+    rec.notes.append(note)
 
 
 def check_radial(thresholds, quick=False):
@@ -190,6 +224,8 @@ def check_radial(thresholds, quick=False):
         rec.notes.append(f"{name}: 2D / radial mean wall pressure {ratio:.4f} with the "
                          f"section {plastic:.0%} plastic there (not fully plastic: the "
                          "radial field is the limit of a fully plastic section)")
+    for cone in DISCHARGE_CONES[:1] if quick else DISCHARGE_CONES:
+        _cone_rows(rec, cone, quick)
     rec.notes.append("Jenike's cone limit is checked for phi > 30 deg only: at phi = 30 the "
                      "zero-axis-stress solution starts on the singular line cos 2chi = -sin phi "
                      "and below 30 it lies beyond it.")
