@@ -109,3 +109,26 @@ def test_1d_fe_chart_covers_points_the_theory_refuses(tmp_path):
     theory = run_chart({"theta_w": [30.0], "wall_friction": [20.0], "phi": [15.0],
                         "N": [5.0]}, 1 / 3)[0]
     assert not theory["valid"] and "active after filling" in theory["reason"]
+
+
+def test_a_cone_sweep_charts_the_cones_theory_and_jeniks_limit(tmp_path):
+    from fem_hopper.studies.grid import case_of
+    from fem_hopper.theory.model import key_results
+    from fem_hopper.theory.radial import cone_limit
+    grid = {"theta_w": [15.0, 35.0], "wall_friction": [20.0], "phi": [35.0], "N": [8.0]}
+    rows = run_chart(grid, 0.3, shape="cone")
+    for r in rows:
+        kr = key_results(case_of(r["theta_w"], 20.0, 35.0, 8.0, 0.3, "cone"))
+        assert r["overpressure_global"] == pytest.approx(kr["overpressure_global"], rel=1e-6)
+        # the cone's flow pattern: mass flow below Jenike's half-angle (27.6 deg here)
+        assert r["mass_flow"] == (r["theta_w"] < cone_limit(20.0, 35.0))
+    assert [r["mass_flow"] for r in rows] == [True, False]
+    # the cone's own theory, not the wedge's
+    assert rows[0]["overpressure_global"] != run_chart(grid, 0.3)[0]["overpressure_global"]
+    sweep = tmp_path / "s.toml"
+    sweep.write_text(SWEEP + 'shape = "cone"\n')
+    r = cli("chart", sweep, "--out", tmp_path / "chart", "--quiet")
+    assert r.returncode == 0, r.stderr
+    sweep.write_text(SWEEP + 'shape = "pyramid"\n')
+    r = cli("chart", sweep, "--out", tmp_path / "chart2", "--quiet")
+    assert r.returncode == 2 and "shape = 'pyramid' is not one of wedge, cone" in r.stderr

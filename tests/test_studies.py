@@ -129,7 +129,7 @@ def test_the_answer_says_how_fine_the_2d_mesh_is():
     one = np.ones(10)
     table = [{"u1_bar": 1.0, "forces": {"1d": (lo, lo + 0.4, one),
                                         "2d": (lo, lo + 0.4, 1.02 * one)}}]
-    case = type("C", (), {"N": 5.0})()
+    case = type("C", (), {"N": 5.0, "shape": "wedge"})()
     default = " ".join(answer(case, table, None, 0.03, (1.0, 0.047)))
     assert "its mesh is the default density" in default and "4.7%" in default
     finer = " ".join(answer(case, table, None, 0.03, (0.5, 0.047)))

@@ -9,7 +9,15 @@ SI units, angles in degrees, compression positive.
 May import: :mod:`fem_hopper.errors` only.
 """
 
-from .schema import LINEAR_SOLVERS, MODEL_KINDS, REQUIRED, SCHEMA, TOP_LEVEL, schema_reference
+from .schema import (
+    LINEAR_SOLVERS,
+    MODEL_KINDS,
+    REQUIRED,
+    SCHEMA,
+    SHAPES,
+    TOP_LEVEL,
+    schema_reference,
+)
 from .validate import (
     DEFAULT_U1_BAR_MAX,
     Case,
@@ -19,6 +27,6 @@ from .validate import (
     with_overrides,
 )
 
-__all__ = ["DEFAULT_U1_BAR_MAX", "LINEAR_SOLVERS", "MODEL_KINDS", "REQUIRED", "SCHEMA",
+__all__ = ["DEFAULT_U1_BAR_MAX", "LINEAR_SOLVERS", "MODEL_KINDS", "REQUIRED", "SCHEMA", "SHAPES",
            "TOP_LEVEL", "Case", "case_from_dict", "load_case", "read_toml", "schema_reference",
            "with_overrides"]

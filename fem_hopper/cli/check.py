@@ -5,6 +5,7 @@ model's refusal). Reading a 2D mesh loads scikit-fem, so it is imported only the
 
 from __future__ import annotations
 
+import math
 import sys
 from pathlib import Path
 
@@ -82,7 +83,10 @@ def _print_references(d):
         print(f"  radial stress field ({shape}): none (no passive wall root at this "
               "wall_friction, phi and theta_w)")
     flow = "mass flow" if fp["mass_flow"] else "FUNNEL FLOW"
-    if shape == "cone":
+    if shape == "cone" and math.isnan(fp["limit_theta_w"]):
+        print(f"  flow pattern: {flow} (Jenike's criterion gives no limiting half-angle "
+              f"here; a wall below {fp['limit_wall_friction']:.4g} deg at this theta_w)")
+    elif shape == "cone":
         print(f"  flow pattern: {flow} (Jenike: theta_w < {fp['limit_theta_w']:.4g} deg, "
               f"or wall_friction < {fp['limit_wall_friction']:.4g} deg at this theta_w)")
     else:

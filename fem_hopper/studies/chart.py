@@ -18,6 +18,7 @@ Example sweep::
     N = [5.0, 15.0]
     nu = 0.3333333333333333      # optional, default 1/3
     model = "theory"             # optional: "theory" (default) or "1d"
+    shape = "wedge"              # optional: "wedge" (default) or "cone"
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ import itertools
 import math
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
+from typing import NamedTuple
 
 import matplotlib
 
@@ -34,9 +36,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from ..case import read_toml
+from ..case import SHAPES, read_toml
 from ..errors import CaseError, TheoryInvalidError
-from ..theory.kinematics import mass_flow
+from ..theory.kinematics import flow_pattern, mass_flow
 from ..theory.model import key_results
 from ..theory.radial import radial_field
 from .chart_fe import fe_point
@@ -49,21 +51,47 @@ METRICS = ("overpressure_local", "overpressure_global", "peak_over_filling",
            "peak_over_en_discharge", "u1_bar_switch")
 
 
-def load_sweep(path) -> tuple[dict, float, str]:
-    """The grid of a sweep file, validated: ({axis: [values]}, nu, model)."""
+class Sweep(NamedTuple):
+    """A sweep file, validated: the grid {axis: [values]}, nu, the model and the
+    hopper's shape."""
+
+    grid: dict
+    nu: float
+    model: str
+    shape: str
+
+
+class GridPoint(NamedTuple):
+    """One point of a chart, as the workers get it."""
+
+    theta_w: float
+    mu: float
+    phi: float
+    N: float
+    nu: float
+    model: str = "theory"
+    shape: str = "wedge"
+
+
+def load_sweep(path) -> Sweep:
+    """The sweep file at ``path``, validated."""
     path = Path(path)
     data = read_toml(path, "sweep file")
     sweep = data.get("sweep")
     if not isinstance(sweep, dict):
         raise CaseError(f"{path}: needs a [sweep] table with {', '.join(AXES)}")
-    unknown = set(sweep) - set(AXES) - {"nu", "model"}
+    unknown = set(sweep) - set(AXES) - {"nu", "model", "shape"}
     if unknown:
         raise CaseError(f"{path}: [sweep] unknown key '{min(unknown)}' "
-                        f"(allowed: {', '.join(AXES)}, nu, model)")
+                        f"(allowed: {', '.join(AXES)}, nu, model, shape)")
     model = sweep.get("model", "theory")
     if model not in MODELS:
         raise CaseError(f"{path}: [sweep] model = {model!r} is not one of "
                         f"{', '.join(MODELS)}")
+    shape = sweep.get("shape", "wedge")
+    if shape not in SHAPES:
+        raise CaseError(f"{path}: [sweep] shape = {shape!r} is not one of "
+                        f"{', '.join(SHAPES)}")
     grid = {}
     for axis in AXES:
         v = sweep.get(axis)
@@ -81,21 +109,19 @@ def load_sweep(path) -> tuple[dict, float, str]:
     nu = sweep.get("nu", 1 / 3)
     if not isinstance(nu, (int, float)) or not -1 < nu < 0.5:
         raise CaseError(f"{path}: [sweep] nu = {nu!r} is outside (-1, 0.5)")
-    return grid, float(nu), model
+    return Sweep(grid, float(nu), model, shape)
 
 
-def point(args):
-    """Key results of one grid point (a dict); invalid points carry the reason.
-
-    ``args`` is (theta_w, mu, phi, N, nu) for the slice theory, or with a sixth
-    element "1d" for the 1D FE (:func:`fem_hopper.studies.chart_fe.fe_point`).
-    """
-    theta_w, mu, phi, N, nu = args[:5]
-    if len(args) > 5 and args[5] == "1d":
-        return fe_point(theta_w, mu, phi, N, nu)
+def point(p: GridPoint):
+    """Key results of one grid point (a dict); invalid points carry the reason. The
+    slice theory's, or the 1D FE's for ``p.model`` "1d"
+    (:func:`fem_hopper.studies.chart_fe.fe_point`)."""
+    theta_w, mu, phi, N, nu = p[:5]
+    if p.model == "1d":
+        return fe_point(theta_w, mu, phi, N, nu, p.shape)
     row = dict(zip(AXES, (theta_w, mu, phi, N)), valid=False, reason="")
     try:
-        case = case_of(theta_w, mu, phi, N, nu)
+        case = case_of(theta_w, mu, phi, N, nu, shape=p.shape)
         ok, why = case.theory_validity()
         if not ok:
             row["reason"] = why
@@ -115,14 +141,18 @@ def point(args):
 
 
 def radial_point(args):
-    """(theta_w, mu, phi) -> the chart's radial-field columns (independent of N and nu).
+    """(theta_w, mu, phi, shape) -> the chart's radial-field columns (independent of N
+    and nu): the field of that geometry and its flow pattern (the wedge's kinematic
+    criterion, the cone's Jenike limit).
 
     100 RK4 steps: S_n to ~2e-10 relative (the step study's 200 give 1e-11), at
     about 6 ms a triple.
     """
-    theta_w, mu, phi = args
-    f = radial_field(theta_w, mu, phi, steps=RADIAL_STEPS)
-    return {"radial_sigma_n_over_gamma_z": f.sigma_n_over_gamma_z, "mass_flow": mass_flow(f)}
+    theta_w, mu, phi, shape = args
+    f = radial_field(theta_w, mu, phi, shape, steps=RADIAL_STEPS)
+    flow = (mass_flow(f) if shape == "wedge"
+            else flow_pattern(theta_w, mu, phi, shape)["mass_flow"])
+    return {"radial_sigma_n_over_gamma_z": f.sigma_n_over_gamma_z, "mass_flow": flow}
 
 
 def _map(fun, items, workers, scheduler, done=None):
@@ -153,24 +183,28 @@ def _map(fun, items, workers, scheduler, done=None):
 
 
 def run_chart(grid: dict, nu: float, workers: int = 1, scheduler: str | None = None,
-              model: str = "theory", done=None) -> list[dict]:
+              model: str = "theory", done=None, shape: str = "wedge") -> list[dict]:
     """Rows of every grid point, in grid order.
 
     ``workers`` local processes, or, with ``scheduler`` (a Dask scheduler address,
     e.g. ``tcp://host:8786``), the workers of an existing Dask cluster. ``model``
-    is "theory" (the slice theory) or "1d" (the 1D FE, some 100x slower a point).
+    is "theory" (the slice theory) or "1d" (the 1D FE, some 100x slower a point);
+    ``shape`` the hoppers' "wedge" or "cone".
     Every row also carries the radial stress field's wall pressure and the flow
     pattern (:func:`radial_point`), computed once per (theta_w, mu, phi).
     ``done()`` is called once per grid point computed (a progress bar).
     """
-    pts = [(*p, nu, model) for p in itertools.product(*(grid[a] for a in AXES))]
+    pts = [GridPoint(*p, nu, model, shape)
+           for p in itertools.product(*(grid[a] for a in AXES))]
     rows = _map(point, pts, workers, scheduler, done)
     triples = sorted({p[:3] for p in pts})
-    radial = dict(zip(triples, _map(radial_point, triples, workers, scheduler)))
+    radial = dict(zip(triples, _map(radial_point, [(*t, shape) for t in triples], workers,
+                                    scheduler)))
     return [dict(r, **radial[p[:3]]) for r, p in zip(rows, pts)]
 
 
-def write_chart(rows: list[dict], grid: dict, out, model: str = "theory") -> list[str]:
+def write_chart(rows: list[dict], grid: dict, out, model: str = "theory",
+                shape: str = "wedge") -> list[str]:
     out = Path(out)
     cols = list(AXES) + ["valid"] + list(METRICS) + list(RADIAL_COLUMNS) + ["reason"]
     with open(out / "chart.csv", "w", newline="") as f:
@@ -178,7 +212,7 @@ def write_chart(rows: list[dict], grid: dict, out, model: str = "theory") -> lis
         w.writerow(cols)
         for r in rows:
             w.writerow([r.get(c, "") for c in cols])
-    return [heat_map(rows, grid, m, out / f"{m}.png", model) for m in METRICS]
+    return [heat_map(rows, grid, m, out / f"{m}.png", model, shape) for m in METRICS]
 
 
 def _ticks(n, most=8):
@@ -207,7 +241,7 @@ def _panel(rows_by_key, th, mu, phi, N, metric):
     return Z, bad
 
 
-def heat_map(rows, grid, metric, path, model="theory"):
+def heat_map(rows, grid, metric, path, model="theory", shape="wedge"):
     """theta_w across, wall friction up, one panel per (phi, N); invalid points crossed.
 
     Each panel has its own colour scale and colour bar (up to ``PANEL_SCALES``
@@ -263,7 +297,7 @@ def heat_map(rows, grid, metric, path, model="theory"):
     what = "slice theory; x: invalid, theory refused" if model == "theory" else \
         "1D FE; x: invalid, the run failed"
     scales = "one colour scale a panel" if per_panel else "one colour scale an N column"
-    fig.suptitle(f"{metric} ({what}); {scales}", fontsize=9)
+    fig.suptitle(f"{metric}, {shape} ({what}); {scales}", fontsize=9)
     fig.savefig(path, dpi=100)
     plt.close(fig)
     return path.name

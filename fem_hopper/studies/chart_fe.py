@@ -59,13 +59,13 @@ def _schedule(case):
     return u_max, [float(u) for u in np.geomspace(1e-3 * u_max, u_max, LADDER)[:-1]]
 
 
-def fe_point(theta_w, mu, phi, N, nu):
+def fe_point(theta_w, mu, phi, N, nu, shape="wedge"):
     """The chart row of one grid point from the 1D FE."""
     row = dict(zip(AXES, (theta_w, mu, phi, N)), valid=False, reason="")
     try:
-        base = case_of(theta_w, mu, phi, N, nu)
+        base = case_of(theta_w, mu, phi, N, nu, shape)
         u_max, record = _schedule(base)
-        case = case_of(theta_w, mu, phi, N, nu,
+        case = case_of(theta_w, mu, phi, N, nu, shape,
                         discharge={"u1_bar_max": u_max, "steps": STEPS, "record": record},
                         model={"kind": "1d", "elements": ELEMENTS})
         acc = FEKeyResults(case)

@@ -1,4 +1,4 @@
-"""``fem-hopper compare``: slice theory, 1D slice FE and 2D wedge FE on one case.
+"""``fem-hopper compare``: slice theory, 1D slice FE and 2D FE (wedge or cone) on one case.
 
 Writes ``comparison.csv`` (z_bar and sigma_n_bar of each model at each recorded
 state, on a common grid), ``comparison_wall_forces.csv`` (each model's segment
@@ -59,10 +59,6 @@ def intervals(z, zone):
 
 def check_compare(case: Case) -> None:
     """Raise CaseError where the three models cannot all run ``case``."""
-    if case.shape != "wedge":
-        raise CaseError(f"{case.source}: [hopper] shape = {case.shape!r}: compare sets the 2D "
-                        "model beside the slice models, and the axisymmetric 2D model is not "
-                        "built yet (run --model theory and --model 1d)")
     ok, why = case.theory_validity()
     if not ok:
         raise CaseError(f"{case.source}: slice theory invalid: {why}")
@@ -172,7 +168,7 @@ def run_compare(case: Case, out, quiet: bool = True, check_mesh: bool = False) -
     case = compared_states(case)
     res = {m: _recorded(case, m, out / m, quiet) for m in MODELS}
     mesh = _mesh_check(case, out, quiet, res["2d"]) if check_mesh else None
-    radial = radial_field(case.theta_w, case.wall_friction, case.phi)
+    radial = radial_field(case.theta_w, case.wall_friction, case.phi, case.shape)
     th = SliceTheory.from_case(case)
     passive = (lambda zz: case.wall_factor * th.top.sigma_x(zz)) if case.plasticity else None
     n = min(len(res[m].states) for m in MODELS)

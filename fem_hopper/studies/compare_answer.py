@@ -80,8 +80,9 @@ def answer(case, table, mesh_rows=None, noise=None, density=None) -> list[str]:
     lines = [
         (f"**Does vertical flow hold here?** Over the {len(table)} compared states "
          f"(u1_bar up to {table[-1]['u1_bar']:.4g}), with the slice model's assumption "
-         f"said to hold where the 2D wedge's wall loads are within {HOLDS:.0%} of the 1D "
-         f"slice's: " + "; ".join(said) + ". The total wall force of the 2D wedge is "
+         f"said to hold where the 2D {case.shape}'s wall loads are within {HOLDS:.0%} of "
+         f"the 1D slice's: " + "; ".join(said) + f". The total wall force of the 2D "
+         f"{case.shape} is "
          f"{_pct(total[0])} of the 1D slice's ({_pct(total[1])} to {_pct(total[2])})."),
         "",
         "**How sure is the 2D figure?** " + _sureness(mesh_rows, noise, density),
@@ -104,13 +105,14 @@ def _sureness(mesh_rows, noise, density=None):
         if density and density[1]:
             size = ("is the default density" if abs(density[0] - 1) < 0.05 else
                     f"has {density[0]:.2g} x the default element size")
-            mesh += (f"; its mesh {size}, and on the robustness grid a segment force of "
-                     f"the default mesh moves by up to {density[1]:.1%} of the peak wall "
-                     "force on half its element size")
+            mesh += (f"; its mesh {size}, and on the (plane wedge) robustness grid a "
+                     f"segment force of the default mesh moves by up to {density[1]:.1%} of "
+                     "the peak wall force on half its element size")
         mesh += "."
     if noise:
-        noise_said = (f" On the robustness grid a single 2D segment force carries a branch "
-                      f"noise of up to {noise:.1%} of the peak wall force (the non-unique "
+        noise_said = (f" On the (plane wedge) robustness grid a single 2D segment force "
+                      f"carries a branch noise of up to {noise:.1%} of the peak wall force "
+                      "(the non-unique "
                       "increments of the non-associated model); `fem-hopper run "
                       "--check-regularisation` measures a run's own.")
     else:

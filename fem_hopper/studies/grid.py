@@ -24,10 +24,12 @@ from ..theory.en1991 import en_profiles
 AXES = ("theta_w", "wall_friction", "phi", "N")
 
 
-def case_of(theta_w, mu, phi, N, nu, **extra) -> Case:
-    """The normalised case of one grid point; ``extra`` tables are added as given."""
+def case_of(theta_w, mu, phi, N, nu, shape="wedge", **extra) -> Case:
+    """The normalised case of one grid point of a hopper of ``shape``; ``extra``
+    tables are added as given."""
     return case_from_dict(dict({
-        "hopper": {"theta_w": theta_w, "wall_friction": mu, "z1": 1.0, "z2": N},
+        "hopper": {"shape": shape, "theta_w": theta_w, "wall_friction": mu, "z1": 1.0,
+                   "z2": N},
         "material": {"E": 1.0, "nu": nu, "phi": phi, "psi": 0.0, "c": 0.0, "gamma": 1.0}},
         **extra))
 

@@ -55,6 +55,11 @@ def flow_warning(case: Case) -> str:
     fp = flow_pattern(case.theta_w, case.wall_friction, case.phi, case.shape)
     if fp["mass_flow"]:
         return ""
+    if case.shape == "cone" and case.wall_friction > case.phi:
+        return (f"wall_friction = {case.wall_friction:g} deg > phi = {case.phi:g} deg: no "
+                "radial stress field and no Jenike limit for the cone (the wall condition "
+                "has no passive root), so mass flow is not established; the slice theory "
+                "assumes the material slides along the whole wall")
     if case.shape == "cone" and math.isnan(fp["limit_theta_w"]):
         return (f"phi = {case.phi:g} deg is not above 19.47 deg (sin phi = 1/3): Jenike's "
                 "cone criterion gives no limiting half-angle there, so mass flow is not "

@@ -322,7 +322,10 @@ def cone_fan_angle(phi: float) -> float:
 def closed_form_cone_limit(wall_friction: float, phi: float) -> float:
     """Jenike's limiting cone half angle as printed by Leung et al. (2019), eqs 5-6 [deg]:
     :func:`cone_fan_angle` - omega; nan where sin phi <= 1/3 (phi <= 19.47 deg), where
-    the form gives no limit."""
+    the form gives no limit, and where mu > phi, where omega does not exist (the wall
+    condition has no passive root)."""
+    if wall_friction > phi:
+        return math.nan
     return cone_fan_angle(phi) - math.degrees(wall_angle(wall_friction, phi))
 
 
