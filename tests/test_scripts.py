@@ -35,9 +35,9 @@ def test_the_benchmarks_run(tmp_path):
     assert "per Newton iteration" in out and ", completed" in out
     out = script(BENCH / "bench_2d.py", "--solvers", "--sizes", "200", cwd=tmp_path)
     assert "superlu" in out and "unknowns" in out
-    out = script(BENCH / "bench_axisymmetric.py", "--cells", "4", "--repeats", "1",
+    out = script(BENCH / "bench_axisymmetric.py", "--sizes", "0.5", "--repeats", "1",
                  cwd=tmp_path)
-    assert "axisymmetric" in out and "per Newton iteration" in out
+    assert "ms cone" in out and "per Newton iteration" in out
     out = script(BENCH / "bench_chart.py", "--workers", "1", "--points", "2,2,2", cwd=tmp_path)
     assert "chart: 16 points" in out
     out = script(BENCH / "friction_limit_2d.py", "--mu", "20", cwd=tmp_path)
