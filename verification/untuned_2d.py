@@ -1,4 +1,4 @@
-"""Does the 2D wedge run to the end by default on cases nobody tuned it on?
+"""Does the 2D model run to the end by default on cases nobody tuned it on?
 
 The robustness grid (``grid_2d.py``) has two levels per factor, normalised units
 (E = gamma = z1 = 1), c = 0 and u1_bar to 60 in 60 increments. This script draws
@@ -17,6 +17,14 @@ as a user would: ``[model] kind = "2d"`` and the wall law, no ``[solver]`` keys.
 * three cases of four on the default mesh, the others on a finer generated one
   (``fem-hopper mesh --h``: the default size over 1.5-3).
 
+``--shape cone`` draws conical hoppers for the axisymmetric model instead, in mass
+flow (the models describe no other flow): phi 28-45 deg, mu 8 deg to phi - 3 (redrawn
+until Jenike's limiting half-angle, the closed form of
+``fem_hopper.theory.radial.closed_form_cone_limit``, is at least 10 deg) and theta_w
+from 5 deg to 2 deg below that limit; the wall full in two cases of three, else
+regularised at the same mu (a cone's wall at mu = phi is outside mass flow); the rest
+as for the wedge.
+
 For each case: whether it completed, how far it got, increments, cut-backs, Newton
 iterations, seconds, the lowest wall pressure over gamma z1 (the wall never pulls:
 >= -1e-3, the regularising cohesion), the increments the solver's recoveries
@@ -31,6 +39,8 @@ run).
     python verification/untuned_2d.py --cases 24 --seed 17 --half --jobs 2 \\
         --out verification/untuned_2d.csv
     python verification/untuned_2d.py --table verification/untuned_2d.csv
+    python verification/untuned_2d.py --shape cone --cases 6 --seed 17 --half \\
+        --out verification/untuned_cone_2d.csv
 
 Compression positive; wall forces normalised by gamma z1^2.
 """
@@ -49,6 +59,7 @@ import numpy as np
 from fem_hopper.case import case_from_dict
 from fem_hopper.checks import half_viscosity_effect, increments_control
 from fem_hopper.run import check_case
+from fem_hopper.theory.radial import closed_form_cone_limit
 
 COLUMNS = ("case", "theta_w", "mu", "wall_law", "phi", "psi", "N", "E", "nu", "gamma", "z1",
            "c", "u1_bar_max", "discharge_steps", "filling_steps", "h",
@@ -62,15 +73,37 @@ COLUMNS = ("case", "theta_w", "mu", "wall_law", "phi", "psi", "N", "E", "nu", "g
 DEFAULT_SIZE_PER_HEIGHT = 1 / 24   # the model's default element size, (z2 - z1)/24
 
 
-def draw(rng, index):
-    """One case's dict, and the element size (None: the default mesh)."""
+# the narrowest Jenike limit a cone draw accepts, and the margin below it [deg]
+CONE_LIMIT_LEAST, CONE_MARGIN = 10.0, 2.0
+
+
+def _wedge_walls(rng):
+    """(phi, full wall, mu, theta_w) of a wedge draw."""
     phi = rng.uniform(25.0, 45.0)
     full = rng.random() < 2 / 3
     mu = rng.uniform(8.0, phi - 3.0) if full else phi
+    return phi, full, mu, None
+
+
+def _cone_walls(rng):
+    """(phi, full wall, mu, theta_w) of a cone draw, in mass flow."""
+    phi = rng.uniform(28.0, 45.0)
+    full = rng.random() < 2 / 3
+    mu = rng.uniform(8.0, phi - 3.0)
+    while not closed_form_cone_limit(mu, phi) >= CONE_LIMIT_LEAST:
+        mu = rng.uniform(8.0, phi - 3.0)
+    return phi, full, mu, rng.uniform(5.0, closed_form_cone_limit(mu, phi) - CONE_MARGIN)
+
+
+def draw(rng, index, shape="wedge"):
+    """One case's dict, and the element size (None: the default mesh)."""
+    phi, full, mu, theta_w = (_cone_walls if shape == "cone" else _wedge_walls)(rng)
     z1, gamma = rng.uniform(0.2, 2.0), rng.uniform(13e3, 20e3)
     n = rng.uniform(3.0, 16.0)
-    d = {"title": f"untuned {index}",
-         "hopper": {"theta_w": rng.uniform(10.0, 35.0), "wall_friction": mu, "z1": z1,
+    if theta_w is None:
+        theta_w = rng.uniform(10.0, 35.0)
+    d = {"title": f"untuned {shape} {index}" if shape == "cone" else f"untuned {index}",
+         "hopper": {"shape": shape, "theta_w": theta_w, "wall_friction": mu, "z1": z1,
                     "z2": n * z1},
          "material": {"E": math.exp(rng.uniform(math.log(2e6), math.log(5e7))),
                       "nu": rng.uniform(0.2, 0.4), "phi": phi,
@@ -138,7 +171,7 @@ def _half_columns(case, model, forces):
     return out
 
 
-def jobs(cases, seed, half_within=None, forces=None, discharge=None):
+def jobs(cases, seed, half_within=None, forces=None, discharge=None, shape="wedge"):
     """The drawn cases as jobs; ``half_within`` (seconds, None: no half runs) bounds
     the first run's time for which the half-viscosity run and its control follow;
     ``forces`` a folder for each run's segment forces (grid_2d.save_forces);
@@ -146,7 +179,7 @@ def jobs(cases, seed, half_within=None, forces=None, discharge=None):
     rng = np.random.default_rng(seed)
     out = []
     for i in range(cases):
-        d, h = draw(rng, i)
+        d, h = draw(rng, i, shape)
         if discharge is not None:
             d = dict(d, discharge={"u1_bar_max": discharge[0], "steps": discharge[1],
                                    "record": [discharge[0]]})
@@ -200,6 +233,8 @@ def main(argv=None):
                    help=("with --half, only after a first run of at most this many seconds "
                          "(default 600: the half run and the control take about as long)"))
     p.add_argument("--jobs", type=int, default=1)
+    p.add_argument("--shape", choices=("wedge", "cone"), default="wedge",
+                   help="draw plane wedges (the default) or conical hoppers")
     p.add_argument("--forces", metavar="DIR",
                    help="also write each case's segment forces of every state to DIR")
     p.add_argument("--discharge", metavar="U1_BAR_MAX,STEPS",
@@ -222,7 +257,7 @@ def main(argv=None):
         # each row as it ends, so a stopped study keeps the finished cases
         futures = [pool.submit(one_case, j)
                    for j in jobs(a.cases, a.seed, a.half_within if a.half else None,
-                                 a.forces, discharge)]
+                                 a.forces, discharge, a.shape)]
         for future in as_completed(futures):
             out = future.result()
             done.append(out)
