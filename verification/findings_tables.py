@@ -15,6 +15,10 @@ and the paper's deformation theory against the flow theory.
 * ``--table cone``: the switch in a cone against the wedge of the same angles, by
   the slice theory and the 1D FE (a coarser 1D mesh than the seed table's: the
   FE column shows that the 1D model carries the cone as it does the wedge);
+* ``--table cone2d``: the 2D model, plane strain and axisymmetric, on the same
+  hoppers: its largest wall segment mean over the slice theory's at the end of
+  filling, over the discharge and in steady discharge, from the record
+  ``verification/cone_vs_wedge_2d.csv`` that ``--record-cone2d`` writes;
 * ``--table radial``: near the outlet, the radial stress field's wall pressure beside
   the slice theory's fully passive one at the apex (its closed-form limit) and the 2D
   wedge's mean over 1.2 < z_bar < 3 at u1_bar = 15, as the quick verification suite
@@ -25,6 +29,8 @@ and the paper's deformation theory against the flow theory.
     python verification/findings_tables.py --table integration
     python verification/findings_tables.py --table radial
     python verification/findings_tables.py --table cone
+    python verification/findings_tables.py --record-cone2d verification/cone_vs_wedge_2d.csv
+    python verification/findings_tables.py --table cone2d
 
 Normalised units (sigma_bar = sigma/(gamma z1), u1_bar = E u1/(gamma z1^2)),
 compression positive.
@@ -33,6 +39,7 @@ compression positive.
 from __future__ import annotations
 
 import argparse
+import csv
 import json
 import math
 from importlib.resources import files
@@ -40,9 +47,11 @@ from pathlib import Path
 
 import numpy as np
 
-from fem_hopper.case import case_from_dict, load_case
+from fem_hopper.case import case_from_dict, load_case, with_overrides
+from fem_hopper.errors import SolverError
 from fem_hopper.post.key_results import FEKeyResults
-from fem_hopper.run import key_results, run
+from fem_hopper.post.wall_forces import wall_totals
+from fem_hopper.run import key_results, model_for, run
 from fem_hopper.theory.en1991 import exponent_n
 from fem_hopper.theory.model import key_results as theory_key_results
 from fem_hopper.theory.radial import radial_field
@@ -220,14 +229,97 @@ def cone_table():
     return "\n".join(out)
 
 
+CONE2D_RECORD = Path(__file__).resolve().parent / "cone_vs_wedge_2d.csv"
+CONE2D_COLUMNS = ("theta_w", "mu", "phi", "nu", "N", "shape", "steps", "triangles",
+                  "completed", "u1_bar_end", "filling_2d", "filling_theory", "peak_2d",
+                  "peak_2d_u1_bar", "peak_theory", "steady_2d", "steady_theory")
+# the discharge increments of the 2D runs, the 1D table's 120 and half of them (a
+# single 2D state's branch noise shows as their difference)
+CONE2D_STEPS = (120, 60)
+
+
+def _largest_means(case, states):
+    """{u1_bar: the largest segment mean sigma_n_bar} of the States of one run."""
+    return {s.u1_bar: wall_totals(case, s)[2] for s in states if s.load_factor == 1.0}
+
+
+def _cone2d_row(hopper, shape, steps):
+    """The 2D run and the theory of one hopper and shape: the record's row."""
+    t = theory_key_results(hopper_case(*hopper, shape))
+    discharge = {"u1_bar_max": 1.2 * t["u1_bar_fully_passive"], "steps": steps}
+    case = hopper_case(*hopper, shape, discharge=discharge, model={"kind": "2d"})
+    th = _largest_means(case, [st for st, _, _ in run(with_overrides(case, kind="theory"))])
+    model, states = model_for(case), []
+    try:
+        states += [st for st, _, _ in run(case, model)]
+    except SolverError:
+        pass   # the row says it did not complete, and how far it got
+    fe = _largest_means(case, states)
+    end, peak = max(th), max(fe, key=fe.get)
+    return dict(zip(CONE2D_COLUMNS[:6], (*hopper[:3], hopper[3], hopper[4], shape)),
+                steps=steps, triangles=model.mesh.t.shape[1], completed=end in fe,
+                u1_bar_end=end, filling_2d=fe[0.0], filling_theory=th[0.0],
+                peak_2d=fe[peak], peak_2d_u1_bar=peak, peak_theory=max(th.values()),
+                steady_2d=fe.get(end, math.nan), steady_theory=th[end])
+
+
+def cone2d_record(path):
+    """Run the 2D model and the theory on the cone-against-wedge hoppers, in both
+    shapes and at both CONE2D_STEPS, into the CSV at ``path``."""
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, CONE2D_COLUMNS)
+        w.writeheader()
+        for hopper in CONE_VS_WEDGE:
+            for shape in ("wedge", "cone"):
+                for steps in CONE2D_STEPS:
+                    w.writerow(_cone2d_row(hopper, shape, steps))
+                    f.flush()
+
+
+def cone2d_table():
+    """The 2D model beside the slice theory on the cone-against-wedge hoppers, from
+    the record: the largest wall segment mean at the end of filling, its largest
+    over the discharge and at its end (steady), each over the theory's at the same
+    states, in 120 discharge increments (and in 60)."""
+    with open(CONE2D_RECORD, newline="") as f:
+        rows = {(r["theta_w"], r["mu"], r["phi"], r["shape"], int(r["steps"])): r
+                for r in csv.DictReader(f)}
+    out = [("| theta_w / mu / phi, nu, N | shape | triangles | filling: 2D / theory | "
+            "largest over discharge: 2D / theory (2D's u1_bar) | steady, u1_bar end: 2D / "
+            "theory, 120 increments (60) | 2D completed |"), "|---|---|---|---|---|---|---|"]
+    for hopper in CONE_VS_WEDGE:
+        for shape in ("wedge", "cone"):
+            key = tuple(str(v) for v in hopper[:3]) + (shape,)
+            a, b = rows[(*key, CONE2D_STEPS[0])], rows[(*key, CONE2D_STEPS[1])]
+            ratio = {k: float(a[f"{k}_2d"]) / float(a[f"{k}_theory"])
+                     for k in ("filling", "peak", "steady")}
+            other = float(b["steady_2d"]) / float(b["steady_theory"])
+            name = (f"{hopper[0]:g} / {hopper[1]:g} / {hopper[2]:g}, {hopper[3]:g}, "
+                    f"{hopper[4]:g}")
+            out.append(f"| {name} | {shape} | {a['triangles']} | {ratio['filling']:.3f} | "
+                       f"{ratio['peak']:.3f} ({float(a['peak_2d_u1_bar']):.4g}) | "
+                       f"{ratio['steady']:.3f} ({other:.3f}) | "
+                       f"{a['completed'] == 'True' and b['completed'] == 'True'} |")
+    return "\n".join(out)
+
+
 TABLES = {"seed": seed_table, "deformation": deformation_table,
-          "integration": integration_table, "radial": radial_table, "cone": cone_table}
+          "integration": integration_table, "radial": radial_table, "cone": cone_table,
+          "cone2d": cone2d_table}
 
 
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--table", choices=tuple(TABLES), required=True)
+    p.add_argument("--table", choices=tuple(TABLES))
+    p.add_argument("--record-cone2d", metavar="CSV",
+                   help="run the 2D cone-against-wedge study into CSV (the record that "
+                        "--table cone2d prints, verification/cone_vs_wedge_2d.csv)")
     a = p.parse_args(argv)
+    if a.record_cone2d:
+        cone2d_record(a.record_cone2d)
+        return 0
+    if not a.table:
+        p.error("give --table or --record-cone2d")
     print(TABLES[a.table]())
     return 0
 
