@@ -387,20 +387,28 @@ def test_a_non_associated_first_increment_is_entered_along_the_viscosity_homotop
     assert np.abs(again.w - entered.w).max() <= 1e-8 * np.abs(entered.w).max()
 
 
+def _filling(case):
+    return [s for s, _, _ in run_case(case, WedgeFE(case, h=0.3)) if s.u1_bar == 0.0]
+
+
 def test_filling_is_self_similar_with_the_load_scaled_cohesion():
-    """A cohesionless body under gravity alone with fully mobilised friction: the state
-    at load l is l times the one at load 1, so the filling increments after the first
-    land on the secant predictor's rescaling (one confirming iteration), and the wall
-    pressure at the end of filling is the first increment's scaled by 1/l (to the
-    solver's tolerance, 1e-10; bar 1e-8)."""
-    case = wedge_case()
-    states = [s for s, _, _ in run_case(case, WedgeFE(case, h=0.3)) if s.u1_bar == 0.0]
+    """A cohesionless body under gravity alone with fully mobilised friction, rate
+    independent (no filling viscosity): the state at load l is l times the one at
+    load 1, so the filling increments after the first land on the secant predictor's
+    rescaling (one confirming iteration), and the wall pressure at the end of filling
+    is the first increment's scaled by 1/l (to the solver's tolerance, 1e-10; bar
+    1e-8). The default filling viscosity (q = 5e-5 a whole increment) departs from
+    it by less than 1e-4 of the largest wall pressure."""
+    states = _filling(wedge_case(solver={"filling_viscosity_2d": 0.0}))
     assert [s.load_factor for s in states] == pytest.approx([0.2, 0.4, 0.6, 0.8, 1.0])
     assert all(s.iterations <= 2 for s in states[1:])
     first, last = states[0], states[-1]
     ok = np.isfinite(last.sigma_n_bar)
     np.testing.assert_allclose(last.sigma_n_bar[ok], first.sigma_n_bar[ok] / 0.2,
                                rtol=1e-8, atol=1e-8 * np.nanmax(last.sigma_n_bar))
+    viscous = _filling(wedge_case())[-1]
+    gap = np.nanmax(np.abs(viscous.sigma_n_bar - last.sigma_n_bar))
+    assert 0 < gap < 1e-4 * np.nanmax(last.sigma_n_bar)
 
 
 def test_a_regularised_wall_fills_from_a_shorter_first_step():

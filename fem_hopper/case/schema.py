@@ -121,6 +121,9 @@ SCHEMA = {
         "viscosity_2d": ("number", None, _nonneg(),
                          ("2D: Duvaut-Lions relaxation length [u1_bar] in discharge; "
                           "default 0.004, 0 = rate independent")),
+        "filling_viscosity_2d": ("number", None, _nonneg(),
+                                 ("2D: Duvaut-Lions relaxation length [gravity factor] in "
+                                  "filling; default 1e-5, 0 = rate independent")),
         "linear_solver": ("string", "auto", None,
                           ("2D: auto | superlu | pardiso (the optional fast extra); auto "
                            "takes pardiso where installed for 1000 unknowns or more")),

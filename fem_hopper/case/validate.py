@@ -89,6 +89,7 @@ class Case:
     apex_stiffness: float | None = None
     cohesion_2d: float | None = None
     viscosity_2d: float | None = None
+    filling_viscosity_2d: float | None = None
     source: str = field(default="<dict>", compare=False)
     # the parsed input as given, echoed into summary.json and nothing else
     raw: dict = field(default_factory=dict, compare=False, repr=False)
@@ -263,6 +264,7 @@ def case_from_dict(data: dict, source: str = "<dict>", base_dir=None) -> Case:
         max_cutbacks=s["max_cutbacks"], linear_solver=s["linear_solver"],
         solver_threads=s["solver_threads"], apex_stiffness=_float_or_none(s["apex_stiffness"]),
         cohesion_2d=_float_or_none(s["cohesion_2d"]), viscosity_2d=_float_or_none(s["viscosity_2d"]),
+        filling_viscosity_2d=_float_or_none(s["filling_viscosity_2d"]),
         source=source, raw=data)
 
 

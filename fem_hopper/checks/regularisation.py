@@ -140,7 +140,10 @@ def regularisation_summary(model) -> dict:
            "viscosity_2d_source": "case [solver]" if case.viscosity_2d is not None
            else "model default",
            "rate_independent": eta == 0 or not case.plasticity,
-           "applies_to": "discharge only (filling has no outlet motion)"}
+           "applies_to": "discharge, the outlet displacement u1_bar as pseudo-time",
+           "filling_viscosity_2d": model.regularisation.filling_viscosity,
+           "filling_viscosity_2d_source": "case [solver]"
+           if case.filling_viscosity_2d is not None else "model default"}
     if eta > 0 and case.plasticity:
         out.update(_on_grid())
     return out

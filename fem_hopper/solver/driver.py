@@ -52,7 +52,7 @@ from .steps import StepController, Target, loading_programme, towards
 __all__ = ["Converged", "Position", "Settings", "loading_programme", "run_increments"]
 
 # the layout of Position; a checkpoint of another layout is refused
-CHECKPOINT_FORMAT = 2
+CHECKPOINT_FORMAT = 3
 
 
 @dataclass(frozen=True)

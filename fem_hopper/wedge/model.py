@@ -111,12 +111,13 @@ class WedgeFE:
         return u1 * self.dofs.coef
 
     def initial_state(self):
-        return dict(self.fe.initial_state(), u1=0.0)
+        return dict(self.fe.initial_state(), u1=0.0, load=0.0)
 
     def commit(self, trial, u1):
-        """The converged material state, with u1 as the pseudo-time of the
-        discharge viscosity."""
-        return {"eps_p": trial["eps_p"], "region": trial["region"], "u1": u1}
+        """The converged material state, with u1 and the gravity factor of the trial
+        as the pseudo-times of the discharge and filling viscosities."""
+        return {"eps_p": trial["eps_p"], "region": trial["region"], "u1": u1,
+                "load": trial["load"]}
 
     def make_state(self, u, trial, inc):
         return self.states.make_state(u, trial, inc)
@@ -136,8 +137,9 @@ class WedgeFE:
         and each wall node's contact complementarity). ``extra_ratio`` is a viscous
         ratio added to the discharge one (:meth:`regularised`)."""
         du1 = self.outlet_u1(u) - state["u1"]
-        mat = self.regularisation.material(load, du1, extra_ratio)
+        mat = self.regularisation.material(load, du1, extra_ratio, load - state["load"])
         R, K, trial = self.fe.evaluate(u, state, load, mat)
+        trial = dict(trial, load=load)
         R, K = self.friction.fold(u, R, K)
         contact, gap, lam = self.contact.decide(u, R)
         balance = self.dofs.P @ R
