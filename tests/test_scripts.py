@@ -117,7 +117,7 @@ def test_the_readme_figure_is_drawn(tmp_path):
 
 def test_the_cone_figure_is_drawn(tmp_path):
     out = tmp_path / "cone.png"
-    script(VERIF / "cone_figure.py", "--out", out, cwd=tmp_path)
+    script(VERIF / "cone_figure.py", "--out", out, "--steps", "4", cwd=tmp_path)
     # two panels with six profiles and two peak histories; empty axes make about 20 kB
     assert out.stat().st_size > 40000
 

@@ -3,9 +3,12 @@
 The hopper of ``examples/cone_sand.toml`` (theta_w = 20 deg, mu = 20 deg, phi = 35
 deg, nu = 0.3, N = 7) as a plane wedge and as a cone, by the slice theory. Left: the
 wall pressure at the end of filling, at the state of the peak and fully passive.
-Right: the largest wall pressure over the height against the outlet displacement,
+Middle: the largest wall pressure over the height against the outlet displacement,
 from filling to the fully passive state: the peak above the steady value, in each
-shape.
+shape. Right: the 2D model (plane strain for the wedge, axisymmetric for the cone,
+default settings) beside the theory, as wall segment means (the 2D wall pressure
+that converges with the mesh), at the end of filling and at the end of a discharge
+to 1.2 times the fully passive outlet displacement in ``--steps`` increments.
 
     python verification/cone_figure.py --out docs/figures/cone_vs_wedge.png
 
@@ -24,6 +27,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from fem_hopper.post.wall_forces import segment_mean_pressure
+from fem_hopper.run import model_for, run
 from fem_hopper.theory.model import key_results, state_of
 from fem_hopper.theory.slice_theory import SliceTheory
 from fem_hopper.verify.common import hopper_case
@@ -52,13 +57,30 @@ def _peak_history(ax, shape, case, th):
     ax.axvline(th.u1_fully_passive, ls=STYLE[shape], color="C2", lw=0.8)
 
 
-def draw(out: Path):
-    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 5.2))
+def _segments(ax, shape, th, steps):
+    """The 2D run's and the theory's segment means at the end of filling and of the
+    discharge, as steps against z_bar."""
+    case = hopper_case(*HOPPER, shape, model={"kind": "2d"},
+                       discharge={"u1_bar_max": 1.2 * th.u1_fully_passive, "steps": steps})
+    fe = [s for s, _, _ in run(case, model_for(case)) if s.load_factor == 1.0]
+    exact = {s.u1_bar: s for s, _, _ in run(hopper_case(*HOPPER, shape, discharge={
+        "u1_bar_max": 1.2 * th.u1_fully_passive, "steps": steps}))}
+    for colour, s in (("C0", fe[0]), ("C2", fe[-1])):
+        for kind, state, lw in (("2D", s, 2.0), ("theory", exact[s.u1_bar], 0.9)):
+            lo, hi, mean = segment_mean_pressure(case, state)
+            # each segment's mean as a vertical line over its height, joined
+            ax.plot(np.repeat(mean, 2), np.c_[lo, hi].ravel(), STYLE[shape], color=colour,
+                    lw=lw, label=f"{shape} {kind}, u1_bar = {s.u1_bar:.3g}")
+
+
+def draw(out: Path, steps: int = 60):
+    fig, (left, right, seg) = plt.subplots(1, 3, figsize=(16, 5.2))
     for shape in ("wedge", "cone"):
         case = hopper_case(*HOPPER, shape)
         th = SliceTheory.from_case(case)
         _profiles(left, shape, case, th, key_results(case))
         _peak_history(right, shape, case, th)
+        _segments(seg, shape, th, steps)
     left.set_xlabel("wall pressure sigma_n_bar, compression positive")
     left.set_ylabel("z_bar = z / z1 (up from the apex)")
     left.set_title("wall pressure: wedge (solid) and cone (dashed)\n"
@@ -70,7 +92,12 @@ def draw(out: Path):
     right.set_ylabel("largest sigma_n_bar over the height")
     right.set_title("the switch's peak and the steady value", fontsize=10)
     right.legend(fontsize=8)
-    for ax in (left, right):
+    seg.set_xlabel("wall segment mean sigma_n_bar (thick: 2D; thin: slice theory)")
+    seg.set_ylabel("z_bar")
+    seg.set_title("2D beside the theory: end of filling (blue), steady (green)",
+                  fontsize=10)
+    seg.legend(fontsize=6, loc="upper right")
+    for ax in (left, right, seg):
         ax.grid(alpha=0.3)
     fig.tight_layout()
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -81,7 +108,10 @@ def draw(out: Path):
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--out", type=Path, default=Path("docs/figures/cone_vs_wedge.png"))
-    draw(p.parse_args(argv).out)
+    p.add_argument("--steps", type=int, default=60,
+                   help="the 2D runs' discharge increments (default 60)")
+    a = p.parse_args(argv)
+    draw(a.out, a.steps)
 
 
 if __name__ == "__main__":
