@@ -27,7 +27,6 @@ Example
 from __future__ import annotations
 
 import contextlib
-import math
 import os
 import pickle
 import signal
@@ -182,16 +181,14 @@ class Ending:
 class RunLog:
     """What a run keeps of its increments beside the writer's files, for
     summary.json and the checks: the FE key results (1D), the wall segment forces
-    (u1_bar -> N_bar, where a check will compare them), the increments a branch switch
-    reached (2D, with the eigenvalue), those whose contact set was still changing,
-    those the viscosity homotopy reached after the cut-backs and those Newton without
-    its stall stop reached, the last recovery. Kept in the checkpoint
+    (u1_bar -> N_bar, where a check will compare them), the increments (2D) whose
+    contact set was still changing, those the viscosity homotopy reached after the
+    cut-backs and those Newton without its stall stop reached, the last recovery. Kept in the checkpoint
     (:meth:`snapshot`) so that a resumed run's summary equals an uninterrupted one's."""
 
     fe_results: FEKeyResults | None
     keep_forces: bool
     forces: dict = field(default_factory=dict)
-    switches: list = field(default_factory=list)
     unsettled: list = field(default_factory=list)
     walks: list = field(default_factory=list)
     patient: list = field(default_factory=list)
@@ -202,7 +199,7 @@ class RunLog:
         if resume is None:
             return cls(FEKeyResults(case) if case.kind == "1d" else None, keep_forces)
         return cls(resume["fe_results"], keep_forces, resume["forces"],
-                   resume["switches"], list(resume.get("unsettled", [])),
+                   list(resume.get("unsettled", [])),
                    list(resume.get("viscous_walks", [])),
                    list(resume.get("patient_newton", [])))
 
@@ -211,9 +208,6 @@ class RunLog:
             self.fe_results.add(state)
         if self.keep_forces:
             self.forces[round(state.u1_bar, 9)] = segment_normal_forces(case, state)
-        if math.isfinite(state.branch_eigenvalue):
-            self.switches.append({"u1_bar": state.u1_bar,
-                                  "eigenvalue": state.branch_eigenvalue})
         if not state.contact_settled:
             self.unsettled.append(state.u1_bar)
         if state.viscous_walk:
@@ -227,13 +221,13 @@ class RunLog:
 
     def snapshot(self):
         """The checkpoint's fields of the log."""
-        return {"switches": self.switches, "forces": self.forces,
+        return {"forces": self.forces,
                 "unsettled": self.unsettled, "viscous_walks": self.walks,
                 "patient_newton": self.patient, "fe_results": self.fe_results}
 
     def summary_fields(self, writer):
         """summary.json's fields of a 2D run's log."""
-        return {"branch_switches": self.switches, "viscous_walks": self.walks,
+        return {"viscous_walks": self.walks,
                 "patient_newton": self.patient,
                 "contact": _contact_summary(writer, self.unsettled)}
 

@@ -54,9 +54,6 @@ class State:
     # the wall factor, the slice models' relation) and its whole-domain fields
     sigma_n_bar: np.ndarray | None = None
     fields: dict | None = field(default=None, repr=False)
-    # the critical eigenvalue of the tangent when this increment was reached by a
-    # branch switch at a bifurcation (solver.recoveries.BranchSwitch), else nan
-    branch_eigenvalue: float = float("nan")
     # True where the increment was reached by Newton without its stall stop, the last
     # recovery (solver.recoveries.PatientNewton)
     patient_newton: bool = False

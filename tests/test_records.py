@@ -109,12 +109,18 @@ def test_the_grid_is_whole():
 
 
 def test_each_recovery_the_wedge_declares_was_needed_by_a_record():
-    """The 2D model declares a branch switch and the viscosity homotopy (with its
-    relaxation at the load); each must have reached some increment of the records, or
-    it is a fall-back the records do not need."""
+    """The 2D model declares the viscosity homotopy (with its relaxation at the load)
+    and a patient Newton; the homotopy must have reached some increment of the records
+    after the cut-backs, or it is a fall-back the records do not need, and the
+    recoveries must be these two."""
+    from fem_hopper.solver.recoveries import PatientNewton, ViscousHomotopy
+    from fem_hopper.wedge.model import WedgeFE
     rows = _rows("grid_2d.csv") + _rows("untuned_2d.csv")
-    for column in ("branch_switches", "viscous_walks", "relaxed_increments"):
+    for column in ("viscous_walks", "relaxed_increments"):
         assert sum(int(r[column]) for r in rows) > 0, column
+    case = grid_2d.case_from_dict(grid_2d.case_dict(grid_2d.material_rows()[0]))
+    kinds = [type(r) for r in WedgeFE(case, h=1.0).recoveries]
+    assert kinds == [ViscousHomotopy, PatientNewton]
 
 
 def test_the_noise_study_covers_the_grid():

@@ -56,7 +56,7 @@ def test_run_2d_writes_fields_that_pyvista_reads(wedge_file, tmp_path):
     assert r.returncode == 0, r.stderr
     # the solver's log of how increments were reached: none needed a recovery here
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["branch_switches"] == summary["patient_newton"] == []
+    assert summary["viscous_walks"] == summary["patient_newton"] == []
     assert isinstance(summary["viscous_walks"], list)
     grid = pv.read(out / "fields" / "state_0001.vtu")
     for name in ("displacement", "stress", "sigma_1", "sigma_3",

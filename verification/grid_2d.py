@@ -12,8 +12,8 @@ then discharged to ``u1_bar_max = 60`` in 60 increments. The grid:
 
 For each row: whether it completed, the u1_bar reached, increments, cut-backs,
 Newton iterations and seconds, the lowest wall pressure (``sigma_n_min_bar``), the
-increments the solver's recoveries reached (a branch switch, the viscosity
-homotopy) and those relaxed at their load, the increments whose last Newton
+increments the viscosity homotopy reached after the cut-backs and those relaxed at
+their load, the increments whose last Newton
 iteration still changed the contact set, the linear solver that ``auto`` chose
 (pardiso where the ``fast`` extra is installed), and with ``--half`` the same run
 with half the discharge viscosity and the largest change of a wall segment force
@@ -38,7 +38,6 @@ import csv
 import importlib.util
 import itertools
 import json
-import math
 import subprocess
 import sys
 import tempfile
@@ -59,7 +58,7 @@ FACTORS = {"theta_w": (15.0, 30.0), "wall": WALLS, "phi": (30.0, 40.0), "N": (5,
 U1_BAR_MAX, STEPS = 60.0, 60
 COLUMNS = ("mesh", "theta_w", "mu", "wall_law", "phi", "N", "psi", "triangles", "completed",
            "u1_bar_reached", "increments", "cutbacks", "iterations", "seconds", "sigma_n_min_bar",
-           "branch_switches", "viscous_walks", "relaxed_increments",
+           "viscous_walks", "relaxed_increments",
            "unsettled_increments", "linear_solver", "stopped",
            "half_segment_over_peak_wall_force", "half_segment_over_peak_segment_force",
            "half_total_over_peak_wall_force", "half_envelope_over_peak_wall_force")
@@ -158,9 +157,8 @@ def run_columns(model, states, seconds, stopped):
     """The columns of one :func:`run_case` run that every robustness study writes:
     triangles, completed, u1_bar reached, increments, cut-backs, Newton iterations,
     seconds, the lowest wall pressure of any state (the wall never pulls: >= -1e-3),
-    the increments the solver's recoveries reached (a branch switch, the viscosity
-    homotopy after the cut-backs) and those relaxed at their load, and why it
-    stopped."""
+    the increments the viscosity homotopy reached after the cut-backs and those
+    relaxed at their load, and why it stopped."""
     last = states[-1][0] if states else None
     return {"triangles": model.mesh.t.shape[1], "completed": not stopped,
             "u1_bar_reached": last.u1_bar if last else 0.0, "increments": len(states),
@@ -168,7 +166,6 @@ def run_columns(model, states, seconds, stopped):
             "iterations": sum(s.iterations for s, _ in states), "seconds": round(seconds, 2),
             "sigma_n_min_bar": min((float(np.nanmin(s.sigma_n_bar)) for s, _ in states),
                                    default=float("nan")),
-            "branch_switches": sum(math.isfinite(s.branch_eigenvalue) for s, _ in states),
             "viscous_walks": sum(s.viscous_walk for s, _ in states),
             "relaxed_increments": sum(s.relaxation_steps > 0 for s, _ in states),
             "stopped": stopped}
@@ -236,7 +233,7 @@ def summary_table(rows):
         return float(r[k]) if r.get(k) not in ("", "nan", None) else float("nan")
 
     header = ("| mesh | rows | completed | triangles | increments (max) | cut-backs (all) | "
-              "seconds (all / max) | min sigma_n_bar | branch switches / homotopy / relaxed "
+              "seconds (all / max) | min sigma_n_bar | homotopy / relaxed "
               "| half viscosity: segment / peak wall force (max) | rows within 1 % | "
               "envelope / peak wall force (max) | total / peak wall force (max) |")
     out = [header, "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
@@ -247,7 +244,7 @@ def summary_table(rows):
         tri = [int(r["triangles"]) for r in rs]
         done = sum(r["completed"] == "True" for r in rs)
         rec = " / ".join(str(sum(int(r[k]) for r in rs))
-                         for k in ("branch_switches", "viscous_walks", "relaxed_increments"))
+                         for k in ("viscous_walks", "relaxed_increments"))
         half = [num(r, "half_segment_over_peak_wall_force") for r in rs
                 if r.get("half_segment_over_peak_wall_force")]
         env = [num(r, "half_envelope_over_peak_wall_force") for r in rs

@@ -64,7 +64,7 @@ from fem_hopper.theory.radial import closed_form_cone_limit
 COLUMNS = ("case", "theta_w", "mu", "wall_law", "phi", "psi", "N", "E", "nu", "gamma", "z1",
            "c", "u1_bar_max", "discharge_steps", "filling_steps", "h",
            "triangles", "completed", "u1_bar_reached", "increments", "cutbacks", "iterations",
-           "seconds", "sigma_n_min_bar", "branch_switches", "viscous_walks",
+           "seconds", "sigma_n_min_bar", "viscous_walks",
            "relaxed_increments", "stopped", "half_segment_over_peak_wall_force",
            "half_total_over_peak_wall_force", "half_envelope_over_peak_wall_force",
            "control_segment_over_peak_wall_force", "control_envelope_over_peak_wall_force",
@@ -201,9 +201,9 @@ def summary_table(rows):
     tri = [int(r["triangles"]) for r in rows]
     seconds = [num(r, "seconds") for r in rows]
     rec = " / ".join(str(sum(int(r[k]) for r in rows))
-                     for k in ("branch_switches", "viscous_walks", "relaxed_increments"))
+                     for k in ("viscous_walks", "relaxed_increments"))
     header = ("| cases | completed | triangles | increments (max) | cut-backs (all) | "
-              "seconds (all / max) | min sigma_n_bar | branch switches / homotopy / relaxed "
+              "seconds (all / max) | min sigma_n_bar | homotopy / relaxed "
               "| half viscosity: segment / peak wall force (max) | cases within 1 % | "
               "within the case's own branch noise | above 1 % with the noise above 1 % too |")
     line = (f"| {len(rows)} | {len(done)} | {min(tri)}-{max(tri)} | "

@@ -48,9 +48,9 @@ STEPS_FACTOR = 2
 # the largest change that is no rate effect (1 % more or less viscosity, twice the
 # increments) on the default-mesh rows, and of those rows above 1 %, how many see
 # such a change above it too
-GRID_HALF_SEGMENT, GRID_HALF_ENVELOPE = 0.03442, 0.01716
-GRID_ROWS_WITHIN, GRID_ENVELOPE_ROWS_WITHIN = (45, 56), (53, 56)
-GRID_ONE_PERCENT, GRID_TWICE_INCREMENTS = 0.03108, 0.03891
+GRID_HALF_SEGMENT, GRID_HALF_ENVELOPE = 0.02946, 0.01839
+GRID_ROWS_WITHIN, GRID_ENVELOPE_ROWS_WITHIN = (45, 56), (54, 56)
+GRID_ONE_PERCENT, GRID_TWICE_INCREMENTS = 0.03266, 0.04035
 GRID_NOISE_ROWS = (7, 8)
 # the fields of force_change that summary.json keeps of each control run
 CONTROL_FIELDS = ("segment_change_over_peak_wall_force", "total_change_over_peak_wall_force",

@@ -5,7 +5,7 @@ Lives here: what the solver asks of a model (:mod:`.protocol`: typed protocols a
 the :class:`~.protocol.Evaluation` of one displacement), Newton's method with its
 line search, returning a :class:`~.newton.NewtonResult` (:mod:`.newton`), the
 loading programme and the step controller (:mod:`.steps`), the recoveries a model
-may declare (:mod:`.recoveries`: a viscosity homotopy, a branch switch) and the
+may declare (:mod:`.recoveries`: a viscosity homotopy, a patient Newton) and the
 driver with its checkpoint (:mod:`.driver`).
 
 May import: :mod:`fem_hopper.errors`, :mod:`fem_hopper.state`; never a model (a
@@ -15,9 +15,8 @@ model hands the solver its equations and its recoveries).
 from .driver import Converged, Position, Settings, run_increments
 from .newton import Newton, NewtonResult, Step, sparse_correction
 from .protocol import Evaluation
-from .recoveries import BranchSwitch, PatientNewton, ViscousHomotopy
+from .recoveries import PatientNewton, ViscousHomotopy
 from .steps import StepController, Target, loading_programme
 
-__all__ = ["BranchSwitch", "Converged", "Evaluation", "Newton", "NewtonResult",
-           "PatientNewton", "Position", "Settings", "Step", "StepController", "Target",
+__all__ = ["Converged", "Evaluation", "Newton", "NewtonResult", "PatientNewton", "Position", "Settings", "Step", "StepController", "Target",
            "ViscousHomotopy", "loading_programme", "run_increments", "sparse_correction"]

@@ -68,8 +68,8 @@ STALL_WINDOW, STALL_FACTOR, STALL_FROM = 6, 0.5, 8
 class Step:
     """One step for Newton or a recovery to solve: from the converged (w0, state0)
     at (load0, u1_0) to (load, u1). ``prev_state`` is the state the increment that
-    reached w0 started from (the tangent there is the one a branch switch
-    analyses); ``guess`` a predictor of the answer (None: the outlet move through
+    reached w0 started from (the tangent there is the one that reached w0);
+    ``guess`` a predictor of the answer (None: the outlet move through
     the tangent)."""
 
     w0: np.ndarray

@@ -46,8 +46,6 @@ from collections.abc import Callable
 from dataclasses import replace
 from types import MappingProxyType
 
-import numpy as np
-
 from .newton import NewtonResult, Step
 
 # the viscosity homotopy's stages: the Duvaut-Lions ratio q from START_RATIO down
@@ -171,37 +169,3 @@ class PatientNewton:
 
     def attempt(self, newton, step: Step) -> NewtonResult:
         return step.solve(newton.patient())
-
-
-class BranchSwitch:
-    """The step started from the converged state pushed along the critical mode of
-    its tangent.
-
-    ``modes(w, state, load)`` gives (eigenvalue, mode) pairs of the tangent of the
-    increment that reached w (from ``state``, its start) where that tangent is
-    (nearly) singular: a bifurcation of the outlet-driven path, where the mode
-    that loses its stiffness is not driven by the outlet, so no smaller step and
-    no arc length in u1 passes it. Each mode is tried with the push
-    ``AMPLITUDES`` times max |w|, the outlet at the step's u1.
-    """
-
-    name = "a branch switch"
-    marks = MappingProxyType({})
-    # 1e-4 failed; 1e-3 and 1e-2 converged in 12-27 iterations on a bifurcating
-    # discharge (examples/compare_t15_mu30_phi40.toml)
-    AMPLITUDES = (1e-3, -1e-3, 1e-2, -1e-2)
-
-    def __init__(self, modes: Callable, prescribed: Callable, prescribed_dofs: np.ndarray):
-        self.modes, self.prescribed, self.dofs = modes, prescribed, prescribed_dofs
-
-    def attempt(self, newton, step: Step) -> NewtonResult:
-        last = NewtonResult(step.w0, {}, False, 0, (), "the tangent has no critical mode")
-        scale = float(np.abs(step.w0).max())
-        for eigenvalue, mode in self.modes(step.w0, step.prev_state, step.load0):
-            for a in self.AMPLITUDES:
-                p = step.w0 + a * scale * mode
-                p[self.dofs] = self.prescribed(step.u1)
-                last = step.solve(newton, predictor=p)
-                if last.converged:
-                    return replace(last, notes={"branch_eigenvalue": eigenvalue})
-        return last

@@ -74,7 +74,6 @@ class Recorded(NamedTuple):
     """One model's run in a comparison."""
     states: list       # its recorded States, end of filling first
     why: str           # why it stopped, "" when it completed
-    switches: list     # u1_bar of its branch switches (2D)
     peaks: list        # each discharge increment's largest segment mean wall pressure
     summary: dict      # its summary.json
     peak_u1: list      # the u1_bar of each of peaks
@@ -91,16 +90,15 @@ def _recorded(case, kind, folder, quiet=True, model=None, label=None) -> Recorde
         o = run_to_folder(with_overrides(case, kind=kind), folder, model, on_state=progress)
     finally:
         progress.close()
-    # the run's own records: its branch switches (2D) and every increment's largest
-    # segment mean wall pressure (history.csv's sigma_n_segment_max_bar)
-    switches = [b["u1_bar"] for b in o.summary.get("branch_switches", [])]
+    # every increment's largest segment mean wall pressure (history.csv's
+    # sigma_n_segment_max_bar)
     rows = [r for r in o.writer.history if r["u1_bar"] > 0]
     peaks = [r["sigma_n_segment_max_bar"] for r in rows]
     out = [s for s, _ in o.writer.recorded]
     if o.summary.get("last_converged_recorded"):
         out = out[:-1]   # written for the user, not one of the case's records
     why = f"{o.reason} ({o.where})" if o.status != "completed" else ""
-    return Recorded(out, why, switches, peaks, o.summary, [r["u1_bar"] for r in rows])
+    return Recorded(out, why, peaks, o.summary, [r["u1_bar"] for r in rows])
 
 
 # the discharge fractions compared when the case names no states of its own
@@ -206,7 +204,7 @@ def run_compare(case: Case, out, quiet: bool = True, check_mesh: bool = False) -
     size = res["2d"].summary.get("mesh", {}).get("element_size_over_default")
     lead = answer(case, table, None if mesh is None else mesh[0], noise,
                   None if size is None else (size, DEFAULT_MESH_SEGMENT))
-    write_md(case, out, table, {m: res[m].why for m in MODELS}, corner, res["2d"].switches, lines,
+    write_md(case, out, table, {m: res[m].why for m in MODELS}, corner, lines,
              None if mesh is None else mesh[0], settings, lead)
     return table
 

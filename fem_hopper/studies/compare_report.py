@@ -166,8 +166,8 @@ def settings_2d(summary: dict) -> str:
             " (`2d/summary.json`).")
 
 
-def write_md(case, out, table, failures, corner, switches=(), verdict=(), mesh_rows=None,
-             settings="", lead=()):
+def write_md(case, out, table, failures, corner, verdict=(), mesh_rows=None, settings="",
+             lead=()):
     lines = [f"# Slice theory, 1D and 2D on {case.title or case.source}", "",
              (f"theta_w = {case.theta_w:g} deg, mu = {case.wall_friction:g} deg, "
              f"phi = {case.phi:g} deg, nu = {case.nu:g}, N = {case.N:g}. Normalised units "
@@ -182,12 +182,6 @@ def write_md(case, out, table, failures, corner, switches=(), verdict=(), mesh_r
         if why:
             lines += [(f"**The {m} run stopped early**: {why}. Only the states it reached "
                       "are compared."), ""]
-    if switches:
-        lines += [("**The 2d run switched branch** at a bifurcation (a near-zero or "
-                   "negative eigenvalue of its tangent; `2d/summary.json` lists them under "
-                   "`branch_switches`) "
-                   "at u1_bar = "
-                   + ", ".join(f"{u:.4g}" for u in switches) + "."), ""]
     lines += [("The pointwise differences below are not the ones to read for 2D: its "
                "pointwise sigma_n is a saw-tooth that does not converge with the mesh; its "
                "segment forces (above, and `comparison_wall_forces.csv`) do."), "",

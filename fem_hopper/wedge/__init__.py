@@ -9,8 +9,7 @@ and their constraints (:mod:`.dofs`), the wall friction folded into the wall row
 (:mod:`.contact`), the regularised material at each load (:mod:`.regularisation`),
 the linear solves of the reduced system (:mod:`.linear`: a fixed-pattern
 reduction, SuperLU, and MKL Pardiso from the optional ``fast`` extra), the States
-and fields of a converged state (:mod:`.states`), the tangent's critical modes
-for a branch switch (:mod:`.branch`) and the model that composes them
+and fields of a converged state (:mod:`.states`) and the model that composes them
 (:mod:`.model`), and what the model refuses in a case (:mod:`.refusals`, with
 the light probe for the optional Pardiso, :mod:`.pardiso`). Normalised units,
 compression positive. Import from the modules themselves: the package does not

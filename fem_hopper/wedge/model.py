@@ -46,9 +46,8 @@ import scipy.sparse as sp
 
 from ..case import Case
 from ..solver.protocol import Evaluation
-from ..solver.recoveries import BranchSwitch, PatientNewton, ViscousHomotopy
+from ..solver.recoveries import PatientNewton, ViscousHomotopy
 from .assembly import AxisymmetricFE, PlaneStrainFE
-from .branch import critical_modes, nearest_eigenpair
 from .contact import WallContact
 from .dofs import wedge_dofs
 from .linear import Reduction, linear_solver
@@ -99,12 +98,9 @@ class WedgeFE:
         self.solver = linear_solver(case.linear_solver, self.reduction.shape[1],
                                     case.solver_threads)
         self.states = WedgeStates(case, self.fe, self.dofs, self.friction)
-        self._elastic_eigenvalue = None
         homotopy = ViscousHomotopy(self.regularised, self.commit)
         self.start = homotopy if case.plasticity else None
-        self.recoveries = ((BranchSwitch(self.critical_modes, self.prescribed,
-                                         self.prescribed_dofs), homotopy, PatientNewton())
-                           if case.plasticity else ())
+        self.recoveries = (homotopy, PatientNewton()) if case.plasticity else ()
 
     # -- the solver's questions ------------------------------------------------
     def prescribed(self, u1):
@@ -163,20 +159,6 @@ class WedgeFE:
         """This model with the viscous ratio ``ratio`` added to its own (itself at 0),
         for the viscosity homotopy."""
         return self if ratio == 0 else _Regularised(self, ratio)
-
-    def free_tangent(self, ev: Evaluation):
-        """(A, keep, T): the reduced tangent of ``ev`` on the unknowns its contact set
-        leaves free (positions ``keep`` among the reduced unknowns; T maps them)."""
-        keep = self.contact.free_unknowns(ev.tangent.contact)
-        A = self.reduction(ev.tangent.K)[keep][:, keep]
-        return A.tocsc(), keep, self.dofs.T
-
-    def critical_modes(self, w, state, load):
-        """The branch switch's modes at w (:func:`.branch.critical_modes`)."""
-        if self._elastic_eigenvalue is None:
-            ev = self.evaluate(np.zeros(self.ndofs), self.initial_state(), 0.0)
-            self._elastic_eigenvalue = abs(nearest_eigenpair(self.free_tangent(ev)[0])[0])
-        return critical_modes(self, w, state, load, self._elastic_eigenvalue)
 
     # -- helpers ---------------------------------------------------------------
     def outlet_u1(self, u):
