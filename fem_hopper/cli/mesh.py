@@ -30,8 +30,7 @@ def main(args):
     if out.exists() and not args.force:
         return err(f"-o {out} exists (use --force to overwrite)")
     out.parent.mkdir(parents=True, exist_ok=True)
-    # a cone's 2D model is axisymmetric: its mesh is the meridian half plane r >= 0
-    mesh = wedge_mesh_for_case(case, args.h, args.half or case.shape == "cone")
+    mesh = wedge_mesh_for_case(case, args.h, args.half)
     write_mesh(mesh, out)
     ntri = len(mesh.cells_dict["triangle"])
     print(f"{out}: {ntri} triangles, {len(mesh.points)} vertices, boundaries "

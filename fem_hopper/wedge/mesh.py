@@ -101,9 +101,10 @@ def write_mesh(mesh: meshio.Mesh, path) -> None:
 
 
 def wedge_mesh_for_case(case, h: float | None = None, half: bool = True) -> meshio.Mesh:
-    """The case's hopper in metres; h defaults to (z2 - z1)/24."""
+    """The case's hopper in metres; h defaults to (z2 - z1)/24. A cone's is always the
+    half: its axisymmetric model's meridian half plane r >= 0."""
     h = (case.z2 - case.z1) / 24 if h is None else h
-    return wedge_mesh(case.theta_w, case.z1, case.z2, h, half)
+    return wedge_mesh(case.theta_w, case.z1, case.z2, h, half or case.shape == "cone")
 
 
 def element_size_ratio(mesh: MeshTri, case: Case) -> float:
@@ -200,7 +201,6 @@ def load_mesh(case: Case, h: float | None = None, half: bool = True) -> MeshTri:
     mesh is its meridian half plane r = x >= 0, whose axis is a boundary: the
     generated one is always the half, and a whole-width file is refused.
     """
-    half = half or case.shape == "cone"
     if case.mesh:
         mesh = _quiet_load(case.mesh)
     else:
